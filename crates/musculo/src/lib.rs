@@ -2,6 +2,7 @@
 //! geometry, Thelen-2003 muscles, activation actuators, limit forces and Hunt–Crossley foot contact on a
 //! rapier3d multibody.
 
+pub mod dynamics;
 pub mod forces;
 pub mod geometry;
 pub mod inverse_dynamics;

@@ -2,22 +2,23 @@
 //! `tools/opensim_forward.py` (RungeKuttaMerson, accuracy 1e-7, osim-rl control semantics: controls of
 //! `controls.csv` held constant over each 10-ms step).
 //!
-//! The tolerances are asserted at 0.25-ms substeps ([`reference_config`]): the simulator's
-//! integration is first order, and at the default 1-ms substeps the light prosthetic knee is 1.4° RMS
-//! off (printed by `default_substeps_errors`, which guards against regressions with looser bounds).
+//! The tolerances are asserted for the default configuration (tfa backend, 5 × 2-ms substeps,
+//! split where a prosthesis joint slams into its limit) and for the rapier backend at 40 × 0.25-ms
+//! substeps (its integration is first order; at 1-ms substeps it is 1.4° off airborne).
 //! Run with `--nocapture` to see the errors reached.
 
 mod common;
 
 use common::{Table, controls_row, initial_state_from, shared, thesis_model};
-use musculo::sim::{Sim, SimConfig, StepStatus};
+use musculo::sim::{DynamicsBackend, Sim, SimConfig, StepStatus};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
-/// 40 substeps of 0.25 ms per 10-ms control step.
-fn reference_config() -> SimConfig {
+/// The rapier backend at 40 substeps of 0.25 ms per 10-ms control step.
+fn rapier_config() -> SimConfig {
     SimConfig {
         substeps: 40,
+        dynamics: DynamicsBackend::Rapier,
         ..SimConfig::default()
     }
 }
@@ -80,15 +81,25 @@ fn airborne_worst_error(config: SimConfig) -> f64 {
     worst
 }
 
+fn assert_airborne_within_tolerance(config: SimConfig) {
+    let worst = airborne_worst_error(config);
+    assert!(
+        worst < 0.5 * DEG,
+        "worst rotational RMS error {:.3}° ≥ 0.5° ({config:?})",
+        worst / DEG
+    );
+}
+
 /// Airborne, no contact: every rotational coordinate within 0.5° RMS of OpenSim over 300 ms.
 #[test]
 fn airborne_forward_simulation_matches_opensim() {
-    let worst = airborne_worst_error(reference_config());
-    assert!(
-        worst < 0.5 * DEG,
-        "worst rotational RMS error {:.3}° ≥ 0.5°",
-        worst / DEG
-    );
+    assert_airborne_within_tolerance(SimConfig::default());
+}
+
+/// The same with the rapier backend at 0.25-ms substeps.
+#[test]
+fn airborne_forward_simulation_matches_opensim_with_rapier() {
+    assert_airborne_within_tolerance(rapier_config());
 }
 
 /// Contact errors: (right impulse, left impulse) relative errors and pelvis height RMS error (m).
@@ -134,45 +145,36 @@ fn contact_errors(config: SimConfig) -> (f64, f64, f64) {
     (rel(impulse_r, ref_r), rel(impulse_l, ref_l), height_rms)
 }
 
-/// With contact from the imitation start pose: per-foot vertical GRF impulse within 5 % and pelvis
-/// height within 5 mm RMS of OpenSim over 300 ms.
-#[test]
-fn contact_forward_simulation_matches_opensim() {
-    let (right, left, height) = contact_errors(reference_config());
+fn assert_contact_within_tolerance(config: SimConfig) {
+    let (right, left, height) = contact_errors(config);
     assert!(
         right < 0.05,
-        "right impulse off by {:.1} % (≥ 5 %)",
+        "right impulse off by {:.1} % (≥ 5 %; {config:?})",
         right * 100.0
     );
     assert!(
         left < 0.05,
-        "left impulse off by {:.1} % (≥ 5 %)",
+        "left impulse off by {:.1} % (≥ 5 %; {config:?})",
         left * 100.0
     );
     assert!(
         height < 5e-3,
-        "pelvis height RMS error {:.2} mm ≥ 5 mm",
+        "pelvis height RMS error {:.2} mm ≥ 5 mm ({config:?})",
         height * 1e3
     );
 }
 
-/// The default configuration (1-ms substeps): the errors reached, with regression bounds at about
-/// twice the values measured when this test was written (knee_l 1.4° RMS airborne; impulses within
-/// 15 %, pelvis height within 10 mm RMS with contact).
+/// With contact from the imitation start pose: per-foot vertical GRF impulse within 5 % and pelvis
+/// height within 5 mm RMS of OpenSim over 300 ms.
 #[test]
-fn default_substeps_errors() {
-    let worst = airborne_worst_error(SimConfig::default());
-    let (right, left, height) = contact_errors(SimConfig::default());
-    println!(
-        "default config: airborne worst {:.2}°; contact impulses {:.1} % / {:.1} %, height {:.1} mm",
-        worst / DEG,
-        right * 100.0,
-        left * 100.0,
-        height * 1e3
-    );
-    assert!(worst < 3.0 * DEG);
-    assert!(right < 0.3 && left < 0.3);
-    assert!(height < 0.02);
+fn contact_forward_simulation_matches_opensim() {
+    assert_contact_within_tolerance(SimConfig::default());
+}
+
+/// The same with the rapier backend at 0.25-ms substeps.
+#[test]
+fn contact_forward_simulation_matches_opensim_with_rapier() {
+    assert_contact_within_tolerance(rapier_config());
 }
 
 /// Initial muscle equilibrium (OpenSim `equilibrateMuscles` at the imitation start pose).

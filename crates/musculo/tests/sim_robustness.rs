@@ -5,7 +5,7 @@ mod common;
 use std::sync::Arc;
 
 use common::{Table, shared, thesis_model};
-use musculo::sim::{InitialState, Sim, SimConfig, SimError, StepStatus};
+use musculo::sim::{DynamicsBackend, InitialState, Sim, SimConfig, SimError, StepStatus};
 
 /// Steps of the shipped imitation data's episodes (1050 × 10 ms).
 const EPISODE_STEPS: usize = 1050;
@@ -154,8 +154,41 @@ fn bad_controls_are_errors_and_out_of_range_controls_are_clamped() {
 /// A simulator restored from a snapshot continues bit-identically (PPO's resume relies on it).
 #[test]
 fn restored_snapshot_continues_bit_identically() {
+    snapshot_round_trip(SimConfig::default());
+}
+
+/// The same with the rapier backend.
+#[test]
+fn restored_rapier_snapshot_continues_bit_identically() {
+    snapshot_round_trip(SimConfig {
+        dynamics: DynamicsBackend::Rapier,
+        ..SimConfig::default()
+    });
+}
+
+/// A snapshot of one backend is refused by a simulator of the other.
+#[test]
+fn snapshot_of_another_backend_is_an_error() {
     let model = shared(thesis_model());
-    let mut original = Sim::new(model.clone(), SimConfig::default()).expect("builds");
+    let tfa = Sim::new(model.clone(), SimConfig::default()).expect("builds");
+    let mut rapier = Sim::new(
+        model,
+        SimConfig {
+            dynamics: DynamicsBackend::Rapier,
+            ..SimConfig::default()
+        },
+    )
+    .expect("builds");
+    let error = rapier.restore(&tfa.snapshot()).expect_err("refused");
+    assert!(
+        error.to_string().contains("another dynamics backend"),
+        "{error}"
+    );
+}
+
+fn snapshot_round_trip(config: SimConfig) {
+    let model = shared(thesis_model());
+    let mut original = Sim::new(model.clone(), config).expect("builds");
     original.reset(&imitation_start(&model)).expect("reset");
     let mut rng = SplitMix(3);
     let mut controls = vec![0.0; original.plan().n_controls()];
@@ -165,7 +198,7 @@ fn restored_snapshot_continues_bit_identically() {
     }
     let snapshot = original.snapshot();
     let text = serde_json::to_string(&snapshot).expect("serialises");
-    let mut restored = Sim::new(model.clone(), SimConfig::default()).expect("builds");
+    let mut restored = Sim::new(model.clone(), config).expect("builds");
     restored
         .reset(&InitialState::default_for(&model))
         .expect("reset");

@@ -31,3 +31,14 @@ pub fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
 pub fn config_path_for(out: &Path) -> PathBuf {
     PathBuf::from(format!("{}.config.toml", out.display()))
 }
+
+/// Parses `--dynamics`: `tfa` or `rapier`.
+pub fn parse_dynamics(text: &str) -> Result<musculo::sim::DynamicsBackend, String> {
+    match text {
+        "tfa" => Ok(musculo::sim::DynamicsBackend::Tfa),
+        "rapier" => Ok(musculo::sim::DynamicsBackend::Rapier),
+        other => Err(format!(
+            "unknown dynamics backend `{other}` (expected `tfa` or `rapier`)"
+        )),
+    }
+}

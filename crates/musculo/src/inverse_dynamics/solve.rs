@@ -2,18 +2,14 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
+use crate::dynamics::{DynamicsScratch, JointSpaceDynamics};
 use crate::forces::contact::{SphereState, sphere_half_space_force};
 use crate::forces::limit_force::limit_force;
 use crate::kinematics::{Kinematics, KinematicsState, SpatialVelocity};
 use crate::model::Model;
 use crate::sim::{ContactSphere, SimConfig, SimError, SimPlan};
-
-/// Relative step (s) of the central difference along the trajectory that gives the body
-/// accelerations `d/dt (v_com, ω)` from (q, q̇, q̈): error O(ε²·|d³V/dt³|) ≈ 1e-10, round-off
-/// ≈ 1e-16·|V|/ε ≈ 1e-10.
-const TRAJECTORY_STEP: f64 = 1e-6;
 
 /// Generalized forces and their parts at one frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,13 +44,10 @@ pub struct InverseDynamics {
     kinematics: Kinematics,
     spheres: Vec<ContactSphere>,
     n_feet: usize,
+    dynamics: JointSpaceDynamics,
+    scratch: DynamicsScratch,
     state: KinematicsState,
     velocities: Vec<SpatialVelocity>,
-    q_shift: Vec<f64>,
-    qdot_shift: Vec<f64>,
-    /// Per body: (v_com, ω) at the forward and backward shifted states.
-    forward: Vec<(Vector3<f64>, Vector3<f64>)>,
-    backward: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl InverseDynamics {
@@ -64,13 +57,12 @@ impl InverseDynamics {
         let plan = SimPlan::new(model.clone(), SimConfig::default())?;
         let kinematics = plan.kinematics.clone();
         let n_bodies = kinematics.n_bodies();
+        let dynamics = JointSpaceDynamics::new(&model, &kinematics);
         Ok(Self {
+            scratch: dynamics.new_scratch(&kinematics),
+            dynamics,
             state: kinematics.new_state(),
             velocities: vec![SpatialVelocity::default(); n_bodies],
-            q_shift: vec![0.0; model.coordinates.len()],
-            qdot_shift: vec![0.0; model.coordinates.len()],
-            forward: vec![(Vector3::zeros(), Vector3::zeros()); n_bodies],
-            backward: vec![(Vector3::zeros(), Vector3::zeros()); n_bodies],
             spheres: plan.spheres.clone(),
             n_feet: plan.feet.len(),
             kinematics,
@@ -88,24 +80,6 @@ impl InverseDynamics {
         IdFrame::zeros(self.model.coordinates.len(), self.n_feet)
     }
 
-    /// (v_com, ω) of every body at (q, q̇) into `out`.
-    fn com_velocities(&mut self, which_forward: bool) {
-        self.kinematics.update(&self.q_shift, &mut self.state);
-        self.kinematics
-            .body_velocities(&self.state, &self.qdot_shift, &mut self.velocities);
-        let out = if which_forward {
-            &mut self.forward
-        } else {
-            &mut self.backward
-        };
-        for (b, body) in self.model.bodies.iter().enumerate() {
-            let pose = self.state.pose(b);
-            let com = pose.rotation * Vector3::from(body.mass_center);
-            let v = &self.velocities[b];
-            out[b] = (v.linear + v.angular.cross(&com), v.angular);
-        }
-    }
-
     /// Generalized forces at (q, q̇, q̈) (model coordinate order, SI) into `out`.
     ///
     /// # Panics
@@ -116,47 +90,22 @@ impl InverseDynamics {
             q.len() == n && qdot.len() == n && qddot.len() == n,
             "evaluate: wrong lengths"
         );
-        // Body accelerations: central difference of (v_com, ω) along the trajectory.
-        for sign in [1.0, -1.0] {
-            for c in 0..n {
-                self.q_shift[c] = q[c] + sign * TRAJECTORY_STEP * qdot[c];
-                self.qdot_shift[c] = qdot[c] + sign * TRAJECTORY_STEP * qddot[c];
-            }
-            self.com_velocities(sign > 0.0);
-        }
-        // Jacobians and velocities at the frame itself.
-        self.q_shift.copy_from_slice(q);
-        self.qdot_shift.copy_from_slice(qdot);
         self.kinematics.update(q, &mut self.state);
         self.kinematics
             .body_velocities(&self.state, qdot, &mut self.velocities);
-
-        out.tau.fill(0.0);
         out.tau_contact.fill(0.0);
         out.tau_passive.fill(0.0);
-        let g = Vector3::from(self.model.gravity);
-        // Inertial and gravity terms: Σ_b J_comᵀ m (a − g) + J_ωᵀ (I α + ω × I ω).
-        for (b, body) in self.model.bodies.iter().enumerate().skip(1) {
-            if body.mass == 0.0 && body.inertia.iter().all(|&x| x == 0.0) {
-                continue;
-            }
-            let pose = *self.state.pose(b);
-            let com = pose.rotation * Vector3::from(body.mass_center);
-            let a = (self.forward[b].0 - self.backward[b].0) / (2.0 * TRAJECTORY_STEP);
-            let alpha = (self.forward[b].1 - self.backward[b].1) / (2.0 * TRAJECTORY_STEP);
-            let w = self.velocities[b].angular;
-            let [xx, yy, zz, xy, xz, yz] = body.inertia;
-            let inertia_body = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
-            let inertia = pose.rotation * inertia_body * pose.rotation.transpose();
-            let force = body.mass * (a - g);
-            let moment = inertia * alpha + w.cross(&(inertia * w));
-            let jacobian = self.state.jacobian(&self.kinematics, b);
-            for (i, &c) in jacobian.coordinates.iter().enumerate() {
-                let jw = jacobian.angular[i];
-                let jv = jacobian.linear[i] + jw.cross(&com);
-                out.tau[c] += jv.dot(&force) + jw.dot(&moment);
-            }
-        }
+        // Inertial and gravity terms M q̈ + c (shared with the forward dynamics).
+        self.dynamics.inertial_forces(
+            &self.kinematics,
+            q,
+            qdot,
+            Some(qddot),
+            &self.state,
+            &self.velocities,
+            &mut self.scratch,
+            &mut out.tau,
+        );
         // Contact spheres on the prescribed kinematics.
         for foot in out.foot_forces.iter_mut() {
             *foot = [0.0; 3];

@@ -1,6 +1,7 @@
 //! Stage 3 — reads body poses, Jacobians and velocities; writes each contact sphere's Hunt–Crossley
 //! force (on the sphere's body, with its point of application), each foot's total ground reaction
-//! force, and the contact damping handed to rapier.
+//! force, each sphere's damping coefficients (the tfa integrator makes them implicit) and, with the
+//! rapier backend, the diagonal contact damping handed to rapier.
 //!
 //! # Implicit contact damping (why 2-ms substeps do not chatter)
 //!
@@ -14,6 +15,7 @@
 //! added back explicitly (`d_j·q̇_j`). At the current speeds the applied force is exactly
 //! Hunt–Crossley's; the implicit part only removes the substep-scale oscillation.
 
+use super::DynamicsBackend;
 use super::data::{FootForce, SimData};
 use super::plan::SimPlan;
 use nalgebra::Vector3;
@@ -42,23 +44,29 @@ pub(super) fn compute(plan: &SimPlan, data: &mut SimData) {
         };
         let contact = sphere_half_space_force(&sphere.contact, &state, &sphere.half_space);
         data.sphere_forces[k] = (Vector3::from(contact.force), Vector3::from(contact.point));
+        data.sphere_damping[k] = (0.0, 0.0);
         if contact.normal_force > 0.0 {
             touching = true;
-            add_contact_damping(
-                plan,
-                data,
-                sphere.body,
-                &contact,
-                &sphere.contact,
-                &sphere.half_space,
-            );
+            let damping =
+                contact_damping_coefficients(&contact, &sphere.contact, &sphere.half_space);
+            data.sphere_damping[k] = damping;
+            if plan.config.dynamics == DynamicsBackend::Rapier {
+                add_contact_damping(
+                    plan,
+                    data,
+                    sphere.body,
+                    &contact,
+                    damping,
+                    &sphere.half_space,
+                );
+            }
         }
         let total = &mut data.feet[sphere.foot].force;
         for (t, f) in total.iter_mut().zip(contact.force.iter()) {
             *t += f;
         }
     }
-    if touching {
+    if touching && plan.config.dynamics == DynamicsBackend::Rapier {
         keep_only_the_unstable_part(plan, data);
     }
 }
@@ -72,49 +80,23 @@ fn keep_only_the_unstable_part(plan: &SimPlan, data: &mut SimData) {
     for c in 0..data.contact_damping.len() {
         let d = data.contact_damping[c];
         if d > 0.0 {
-            let inertia = joint_space_inertia(plan, data, c);
+            let inertia = plan
+                .dynamics
+                .diagonal_inertia(&plan.kinematics, &data.kinematics, c);
             data.contact_damping[c] = (d - inertia / h).max(0.0);
         }
     }
 }
 
-/// Diagonal entry M_cc of the joint-space inertia: Σ over bodies moved by `c` of m|∂v_com/∂q̇_c|² +
-/// ωᵀ I ω with ω = ∂ω/∂q̇_c.
-fn joint_space_inertia(plan: &SimPlan, data: &SimData, c: usize) -> f64 {
-    let mut total = 0.0;
-    for (b, body) in plan.model.bodies.iter().enumerate().skip(1) {
-        if body.mass == 0.0 {
-            continue;
-        }
-        let jacobian = data.kinematics.jacobian(&plan.kinematics, b);
-        let Some(i) = jacobian.coordinates.iter().position(|&x| x == c) else {
-            continue;
-        };
-        let pose = data.kinematics.pose(b);
-        let com = pose.rotation * Vector3::from(body.mass_center);
-        let w = jacobian.angular[i];
-        let v = jacobian.linear[i] + w.cross(&com);
-        let w_body = pose.rotation.transpose() * w;
-        let [xx, yy, zz, xy, xz, yz] = body.inertia;
-        let iw = Vector3::new(
-            xx * w_body.x + xy * w_body.y + xz * w_body.z,
-            xy * w_body.x + yy * w_body.y + yz * w_body.z,
-            xz * w_body.x + yz * w_body.y + zz * w_body.z,
-        );
-        total += body.mass * v.norm_squared() + w_body.dot(&iw);
-    }
-    total
-}
-
-/// Adds the diagonal of `Jᵀ D J` of one touching sphere to `data.contact_damping` (hinge coordinates).
-fn add_contact_damping(
-    plan: &SimPlan,
-    data: &mut SimData,
-    body: usize,
+/// The coefficients (d_n, d_t) of the velocity-proportional law `F = −D v_P`,
+/// D = d_n nnᵀ + d_t (I − nnᵀ), that one touching sphere's Hunt–Crossley force equals at this state:
+/// d_n = 1.5 c f_H (exact: the normal force is linear in the penetration rate), d_t = |f_t| / v_slip
+/// (the secant of the friction law; its slope at rest μ_s f / v_trans below 10⁻⁶ v_trans).
+fn contact_damping_coefficients(
     contact: &ContactForce,
     material: &HuntCrossleyContact,
     plane: &HalfSpace,
-) {
+) -> (f64, f64) {
     let n = Vector3::from(plane.normal);
     let elastic =
         contact.normal_force / (1.0 + 1.5 * material.dissipation * contact.penetration_rate);
@@ -126,11 +108,24 @@ fn add_contact_damping(
     } else {
         contact.normal_force * material.static_friction / material.transition_velocity
     };
+    (d_normal, d_tangent)
+}
+
+/// Adds the diagonal of `Jᵀ D J` of one touching sphere to `data.contact_damping` (hinge coordinates).
+fn add_contact_damping(
+    plan: &SimPlan,
+    data: &mut SimData,
+    body: usize,
+    contact: &ContactForce,
+    (d_normal, d_tangent): (f64, f64),
+    plane: &HalfSpace,
+) {
+    let n = Vector3::from(plane.normal);
     let point = Vector3::from(contact.point);
     let origin = data.kinematics.pose(body).translation;
     let jacobian = data.kinematics.jacobian(&plan.kinematics, body);
     for (i, &c) in jacobian.coordinates.iter().enumerate() {
-        if plan.hinge_of[c].is_none() {
+        if plan.rapier().hinge_of[c].is_none() {
             continue;
         }
         let column = jacobian.linear[i] + jacobian.angular[i].cross(&(point - origin));

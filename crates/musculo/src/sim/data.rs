@@ -4,6 +4,7 @@
 use nalgebra::Vector3;
 
 use super::plan::SimPlan;
+use crate::dynamics::DynamicsScratch;
 use crate::geometry::GeometryData;
 use crate::kinematics::{KinematicsState, SpatialVelocity};
 use crate::muscle::MuscleOutputs;
@@ -42,9 +43,11 @@ pub struct SimData {
     /// Coordinate speeds at `time` (model order; rad/s, m/s): the half-step speed plus half a step of
     /// the acceleration estimate (see [`super`], "Half-step speeds").
     pub qdot: Vec<f64>,
-    /// rapier's speeds, which are those of the middle of the last substep (t − h/2).
+    /// Speeds of the middle of the last substep (t − h/2): rapier's own speeds with the rapier backend,
+    /// the leapfrog half-step speeds with the tfa backend.
     pub qdot_half: Vec<f64>,
-    /// Acceleration estimate at `time`: the change of the half-step speeds over the last substep / h.
+    /// Acceleration at `time`: tfa backend, `M⁻¹ f` of the last implicit half kick (what the next
+    /// substep starts from); rapier backend, the change of the half-step speeds over the last substep / h.
     pub qddot: Vec<f64>,
     /// Muscle excitations (clamped controls), model order.
     pub excitations: Vec<f64>,
@@ -73,6 +76,33 @@ pub struct SimData {
     pub contact_damping: Vec<f64>,
     /// Per contact sphere: force on the sphere's body (ground, N) and its point of application (m).
     pub sphere_forces: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// Per contact sphere: damping coefficients (d_n, d_t) (N·s/m) of its force's velocity law at this
+    /// state (see `contact_stage`); zero when not touching.
+    pub sphere_damping: Vec<(f64, f64)>,
+    /// Joint-space dynamics at the current state (tfa backend).
+    pub joint_space: JointSpaceData,
+}
+
+/// The joint-space equations of motion at the current state, over the free (unlocked) coordinates:
+/// `M q̈ = f`, with `D = −∂f/∂q̇` of the stiff velocity-dependent forces (limit and contact damping).
+#[derive(Debug, Clone)]
+pub struct JointSpaceData {
+    /// Mass matrix M (row-major, n_free × n_free).
+    pub mass: Vec<f64>,
+    /// Damping matrix D (row-major, n_free × n_free).
+    pub damping: Vec<f64>,
+    /// Generalized force f: muscles, actuators, limits and contact minus the bias (free order).
+    pub force: Vec<f64>,
+    /// Bias forces c(q, q̇) (Coriolis, centripetal, gyroscopic, gravity; model coordinate order).
+    pub bias: Vec<f64>,
+    /// Factorised system matrix of the last solve (row-major).
+    pub system: Vec<f64>,
+    /// Right-hand side / solution of the last solve.
+    pub solution: Vec<f64>,
+    /// Contact point Jacobian columns of one sphere (scratch).
+    pub columns: Vec<Vector3<f64>>,
+    /// Scratch of the bias evaluation.
+    pub scratch: DynamicsScratch,
 }
 
 impl SimData {
@@ -81,6 +111,7 @@ impl SimData {
         let model = &plan.model;
         let n_c = model.coordinates.len();
         let n_m = model.muscles.len();
+        let n_f = plan.dynamics.n_free();
         SimData {
             time: 0.0,
             q: vec![0.0; n_c],
@@ -100,6 +131,17 @@ impl SimData {
             limit_springs: vec![(0.0, 0.0, 0.0); plan.limits.len()],
             contact_damping: vec![0.0; n_c],
             sphere_forces: vec![(Vector3::zeros(), Vector3::zeros()); plan.spheres.len()],
+            sphere_damping: vec![(0.0, 0.0); plan.spheres.len()],
+            joint_space: JointSpaceData {
+                mass: vec![0.0; n_f * n_f],
+                damping: vec![0.0; n_f * n_f],
+                force: vec![0.0; n_f],
+                bias: vec![0.0; n_c],
+                system: vec![0.0; n_f * n_f],
+                solution: vec![0.0; n_f],
+                columns: vec![Vector3::zeros(); n_c],
+                scratch: plan.dynamics.new_scratch(&plan.kinematics),
+            },
         }
     }
 

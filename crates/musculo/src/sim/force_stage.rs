@@ -1,8 +1,10 @@
 //! Stage 2 — reads activations, fibre lengths, path geometry, actuator states and `q`, `q̇`; writes
 //! every muscle's outputs, the generalized forces `tau` of muscles (τ = r·T) and of the explicit part of
 //! the limit forces, each actuator's reported state (force a·optimal_force, speed, power), and the
-//! implicit spring-damper of each coordinate limit force.
+//! spring-damper linearisation of each coordinate limit force. With the tfa backend `tau` also holds the
+//! actuator forces and the whole limit forces; with rapier those go to rapier's implicit terms.
 
+use super::DynamicsBackend;
 use super::data::SimData;
 use super::plan::SimPlan;
 use crate::forces::actuator::{actuator_force, actuator_power};
@@ -37,13 +39,23 @@ pub(super) fn compute(plan: &SimPlan, data: &mut SimData) {
         state.force = actuator_force(&actuator.params, drive);
         state.speed = data.qdot[actuator.coordinate];
         state.power = actuator_power(state.force, state.speed);
-        // The force applied over the next substep is added by the integrate stage, which knows that
-        // substep's control (see `integrate_stage::apply_forces`).
+        match plan.config.dynamics {
+            // The joint-space integrator averages the state-dependent force over the substep itself.
+            DynamicsBackend::Tfa => data.tau[actuator.coordinate] += state.force,
+            // rapier is given the force's exact mean over the next substep, which depends on that
+            // substep's control (see `rapier_stage::apply_forces`).
+            DynamicsBackend::Rapier => {}
+        }
     }
     for (k, limit) in plan.limits.iter().enumerate() {
         let c = limit.coordinate;
         let linear = limit_force_linearisation(&limit.params, data.q[c], data.qdot[c]);
         data.limit_springs[k] = (linear.stiffness, linear.rest_position, linear.damping);
-        data.tau[c] += linear.explicit_force;
+        data.tau[c] += match plan.config.dynamics {
+            // The whole force; its damping is made implicit by the integrator (`integrate_stage`).
+            DynamicsBackend::Tfa => linear.force,
+            // rapier applies the spring-damper part implicitly itself.
+            DynamicsBackend::Rapier => linear.explicit_force,
+        };
     }
 }

@@ -1,212 +1,174 @@
-//! Stage 4 — reads the held forces (`tau`, limit spring-dampers, sphere forces) and the controls;
-//! applies them to rapier, advances rapier one substep, then advances the muscle and actuator states
-//! to the new configuration and re-evaluates the force stages there. Also the reset.
-
-use nalgebra::Vector3;
-use rapier3d_f64::prelude::{Pose, Vector};
+//! Stage 4b (tfa backend, the default) — advances the state one substep of h by velocity Verlet in
+//! OpenSim's generalized coordinates, with the stiff damping implicit:
+//!
+//! ```text
+//! v½      = v + (h/2) a                       explicit half kick (a = M⁻¹ f of the last solve)
+//! q'      = q + h v½                          drift (OpenSim's q̇ = u for every joint here)
+//! states  → t + h at q'                       muscle and actuator states (`state_stage`)
+//! v_pred  = v½ + (h/2) a                      forces, M, c and D evaluated at (q', v_pred)
+//! (M + (h/2) D) δ = (h/2) (f(q', v_pred) − M a)
+//! v'      = v_pred + δ,   a' = 2 (v' − v½) / h
+//! ```
+//!
+//! The second half kick solves `v' = v½ + (h/2) M⁻¹ f(q', v')` with f linearised about the prediction:
+//! for a pure damper it is the trapezoidal rule (A-stable, so the contact friction and the limit
+//! damping on the light prosthetic foot are stable at any substep), for position-dependent forces it is
+//! Störmer–Verlet (second order, symplectic). The prediction error is O(h²), so the scheme is second
+//! order overall; muscle and actuator activation and fibre length keep their backward-Euler /
+//! exact update (`state_stage`), which is first order but on slow states.
+//!
+//! Every force is a function of the state, so the a' of one substep is the a of the next (one force
+//! and mass-matrix evaluation per substep); a control change only changes the activation rates.
+//! At the end of each control step the reported quantities are evaluated at the final (q', v')
+//! ([`report`]); the integration never reads them, so a restored snapshot continues bit-identically.
 
 use super::data::SimData;
 use super::plan::SimPlan;
-use super::{InitialState, SimError, SimSnapshot, contact_stage, force_stage, kinematics_stage};
-use crate::forces::actuator::{actuator_activation_step, actuator_force, actuator_mean_activation};
-use crate::multibody::{CoordinateDof, MultibodyWorld};
-use crate::muscle::{
-    activation_step_implicit, initial_fibre_equilibrium, integrate_fibre_implicit,
+use super::state_stage::{advance_muscle_and_actuator_states, set_default_activations};
+use super::{
+    InitialState, SimError, SimSnapshot, contact_stage, dynamics_stage, force_stage,
+    kinematics_stage,
 };
+use crate::dynamics::dense::{cholesky_in_place, cholesky_solve_in_place};
 
-fn to_rapier(v: &Vector3<f64>) -> Vector {
-    Vector::new(v.x, v.y, v.z)
+/// Local error measure (rad) a piece of a substep may reach in a coordinate moving into a stiff limit
+/// (see [`pieces`]). Chosen on the OpenSim fixtures (`tests/sim_opensim.rs`) at the default 2-ms
+/// substeps: 10⁻³ → 0.27° airborne / 1.1 % left impulse, 3·10⁻³ → 0.27° / 1.9 %, 10⁻² → 0.36° / 3.3 %,
+/// no splitting → 2.3° / 2.8 %; `tfa bench` (random controls) 6 500, 7 900, 9 900 and 11 800 steps/s.
+const LIMIT_IMPACT_TOLERANCE: f64 = 3e-3;
+
+/// Most pieces a substep is split into.
+const MAX_PIECES: usize = 16;
+
+/// Into how many equal pieces the next substep is split so that Verlet resolves a fast motion into a
+/// stiff coordinate limit (the prosthesis slamming into its stops under full actuator torque).
+///
+/// Verlet's local error on an oscillation of frequency ω and speed amplitude v is ≈ v·h·(ωh)²/24; with
+/// ω² = k / M_cc from each engaged limit's linearised stiffness k and the coordinate's own inertia
+/// M_cc, the substep is split into m pieces with v·(h/m)³·ω² ≤ [`LIMIT_IMPACT_TOLERANCE`]. A coordinate
+/// resting against its limit (small v) keeps the plain substep. The decision reads only state and the
+/// forces evaluated at it, so it is deterministic and survives snapshot/restore.
+pub(super) fn pieces(plan: &SimPlan, data: &SimData) -> usize {
+    let h = plan.substep();
+    let mut worst: f64 = 0.0;
+    for (limit, &(stiffness, _, _)) in plan.limits.iter().zip(&data.limit_springs) {
+        if stiffness <= 0.0 {
+            continue;
+        }
+        let c = limit.coordinate;
+        let inertia = plan
+            .dynamics
+            .diagonal_inertia(&plan.kinematics, &data.kinematics, c);
+        if inertia > 0.0 {
+            worst = worst.max(data.qdot[c].abs() * h * h * h * stiffness / inertia);
+        }
+    }
+    let pieces = (worst / LIMIT_IMPACT_TOLERANCE).cbrt().ceil();
+    if pieces.is_finite() {
+        (pieces as usize).clamp(1, MAX_PIECES)
+    } else {
+        1
+    }
 }
 
-/// One substep of length h.
-pub(super) fn substep(plan: &SimPlan, world: &mut MultibodyWorld, data: &mut SimData) {
-    let h = plan.substep();
-    apply_forces(plan, world, data);
-    world.step();
-    kinematics_stage::update(plan, world, data, h);
+/// One substep (or piece of one) of length `h`.
+pub(super) fn substep(plan: &SimPlan, data: &mut SimData, h: f64) {
+    for &c in plan.dynamics.free_coordinates() {
+        let v_half = data.qdot[c] + 0.5 * h * data.qddot[c];
+        data.qdot_half[c] = v_half;
+        data.q[c] += h * v_half;
+        data.qdot[c] = v_half + 0.5 * h * data.qddot[c];
+    }
+    kinematics_stage::update_from_coordinates(plan, data);
     advance_muscle_and_actuator_states(plan, data, h);
+    evaluate_forces(plan, data);
+    // (M + (h/2) D) δ = (h/2) (f − M a)
+    let n = plan.dynamics.n_free();
+    let free = plan.dynamics.free_coordinates();
+    let js = &mut data.joint_space;
+    for i in 0..n {
+        let mut ma = 0.0;
+        for (j, &c) in free.iter().enumerate() {
+            ma += js.mass[i * n + j] * data.qddot[c];
+        }
+        js.solution[i] = 0.5 * h * (js.force[i] - ma);
+    }
+    for ((s, m), d) in js.system.iter_mut().zip(&js.mass).zip(&js.damping) {
+        *s = m + 0.5 * h * d;
+    }
+    if cholesky_in_place(&mut js.system, n).is_err() {
+        // Singular or non-finite (e.g. the pelvis at its Euler-angle singularity): the state is
+        // reported non-finite by `Sim::step`.
+        data.q[free[0]] = f64::NAN;
+        return;
+    }
+    cholesky_solve_in_place(&js.system, n, &mut js.solution);
+    for (i, &c) in free.iter().enumerate() {
+        data.qdot[c] += js.solution[i];
+        data.qddot[c] = 2.0 * (data.qdot[c] - data.qdot_half[c]) / h;
+    }
+}
+
+/// Force, contact and joint-space dynamics stages at the current (q, q̇).
+fn evaluate_forces(plan: &SimPlan, data: &mut SimData) {
+    force_stage::compute(plan, data);
+    contact_stage::compute(plan, data);
+    dynamics_stage::compute(plan, data);
+}
+
+/// Evaluates every reported quantity (poses, path geometry, muscle, actuator, limit and contact
+/// forces) at the current (q, q̇) and muscle and actuator states.
+pub(super) fn report(plan: &SimPlan, data: &mut SimData) {
+    kinematics_stage::update_from_coordinates(plan, data);
     force_stage::compute(plan, data);
     contact_stage::compute(plan, data);
 }
 
-/// Hands the held forces to rapier.
-fn apply_forces(plan: &SimPlan, world: &mut MultibodyWorld, data: &SimData) {
-    let layout = &plan.layout;
-    let h = plan.substep();
-    world.clear_forces();
-    for (c, link) in plan.hinge_of.iter().enumerate() {
-        if let Some(link) = *link
-            && data.tau[c] != 0.0
-        {
-            world.add_hinge_torque(layout, link, data.tau[c]);
-        }
-    }
-    // Actuators: the force held over the substep delivers the exact impulse of the activation's
-    // exponential approach to the control (the control is constant over the substep).
-    for ((actuator, state), &link) in plan
-        .model
-        .actuators
-        .iter()
-        .zip(&data.actuators)
-        .zip(&plan.actuator_links)
-    {
-        let drive = match &actuator.params.activation {
-            Some(activation) => {
-                actuator_mean_activation(activation, state.activation, state.control, h)
-            }
-            None => state.control,
-        };
-        world.add_hinge_torque(layout, link, actuator_force(&actuator.params, drive));
-    }
-    // Implicit per-DOF spring-dampers: limit forces, plus the contact damping with its explicit
-    // compensation (see `contact_stage`).
-    for (c, link) in plan.hinge_of.iter().enumerate() {
-        if let Some(link) = *link {
-            let d = data.contact_damping[c];
-            if d != 0.0 {
-                world.add_hinge_torque(layout, link, d * data.qdot[c]);
-            }
-            let (stiffness, rest, damping) = match plan.limit_of[c] {
-                Some(k) => data.limit_springs[k],
-                None => (0.0, 0.0, 0.0),
-            };
-            world.set_hinge_spring_damper(layout, link, stiffness, rest, damping + d);
-        }
-    }
-    for (sphere, (force, point)) in plan.spheres.iter().zip(&data.sphere_forces) {
-        if *force != Vector3::zeros() {
-            world.add_force_at_point(sphere.link, to_rapier(force), to_rapier(point));
-        }
-    }
-    // Coupled translations (knee_r): move the hinge's parent frame to p(q) of the current coordinate.
-    for offset in &layout.coupled_offsets {
-        let q = data.q[offset.coordinate];
-        let p: Vector = offset.axes.iter().map(|(axis, f)| *axis * f.value(q)).sum();
-        let frame = offset.base * Pose::from_translation(p) * Pose::from_rotation(offset.after);
-        world.set_hinge_parent_frame(offset.link, frame);
-    }
-}
-
-/// Advances muscle activation and fibre length by backward Euler, and actuator activation exactly
-/// (control held), over `h` to the configuration in `data` (the end of the substep).
-fn advance_muscle_and_actuator_states(plan: &SimPlan, data: &mut SimData, h: f64) {
-    for (m, muscle) in plan.muscles.iter().enumerate() {
-        let a_next = activation_step_implicit(muscle, data.activations[m], data.excitations[m], h);
-        data.activations[m] = a_next;
-        let geometry = &data.geometry.muscles[m];
-        // Only non-finite inputs fail; the state is then already non-finite and is reported.
-        data.fibre_lengths[m] = integrate_fibre_implicit(
-            muscle,
-            a_next,
-            data.fibre_lengths[m],
-            geometry.length,
-            geometry.lengthening_speed,
-            h,
-        )
-        .unwrap_or(f64::NAN);
-    }
-    for (a, actuator) in plan.model.actuators.iter().enumerate() {
-        if let Some(activation) = &actuator.params.activation {
-            let state = &mut data.actuators[a];
-            state.activation =
-                actuator_activation_step(activation, state.activation, state.control, h);
-        }
-    }
-}
-
-/// Sets the state of `init`, default activations, equilibrium fibre lengths, and evaluates forces.
+/// Sets the state of `init`, default activations, equilibrium fibre lengths, and the acceleration
+/// `a = M⁻¹ f` there.
 pub(super) fn reset(
     plan: &SimPlan,
-    world: &mut MultibodyWorld,
     data: &mut SimData,
     init: &InitialState,
 ) -> Result<(), SimError> {
-    let model = &plan.model;
     data.time = 0.0;
     data.q.copy_from_slice(&init.coordinates);
     data.qdot.copy_from_slice(&init.speeds);
-    for (c, dof) in plan.layout.coordinates.iter().enumerate() {
-        if let CoordinateDof::Locked(value) = *dof {
-            data.q[c] = value;
+    for (c, coordinate) in plan.model.coordinates.iter().enumerate() {
+        if coordinate.locked {
+            data.q[c] = coordinate.default_value;
             data.qdot[c] = 0.0;
         }
     }
-    // Coupled offsets must match the initial coordinates before rapier's links are placed.
-    apply_forces(plan, world, data);
-    world.set_state(&plan.layout, &data.q, &data.qdot);
+    data.qddot.fill(0.0);
     kinematics_stage::update_from_coordinates(plan, data);
-
-    for (m, muscle) in plan.muscles.iter().enumerate() {
-        let a = muscle.clamp_activation(muscle.params.default_activation);
-        data.activations[m] = a;
-        data.excitations[m] = model.muscles[m].min_control;
-        let geometry = &data.geometry.muscles[m];
-        // OpenSim's velocity-aware equilibrium (what `equilibrateMuscles` does). Where OpenSim would
-        // throw `MuscleCannotEquilibrate` — fast lengthening at long MTU lengths, e.g. perturbed random
-        // start states — tfa falls back to the static equilibrium (MTU speed 0) instead of failing the
-        // reset; only if that fails too is the reset an error.
-        let equilibrium =
-            initial_fibre_equilibrium(muscle, a, geometry.length, geometry.lengthening_speed)
-                .or_else(|_| initial_fibre_equilibrium(muscle, a, geometry.length, 0.0))
-                .map_err(|e| SimError::Equilibrium {
-                    muscle: model.muscles[m].name.clone(),
-                    reason: e.to_string(),
-                })?;
-        data.fibre_lengths[m] = equilibrium.fibre_length;
+    set_default_activations(plan, data)?;
+    evaluate_forces(plan, data);
+    let n = plan.dynamics.n_free();
+    let js = &mut data.joint_space;
+    js.system.copy_from_slice(&js.mass);
+    js.solution.copy_from_slice(&js.force);
+    cholesky_in_place(&mut js.system, n).map_err(|e| {
+        SimError::Model(format!(
+            "the mass matrix is singular at the initial state (coordinate `{}`)",
+            plan.model.coordinates[plan.dynamics.free_coordinates()[e.row]].name
+        ))
+    })?;
+    cholesky_solve_in_place(&js.system, n, &mut js.solution);
+    for (i, &c) in plan.dynamics.free_coordinates().iter().enumerate() {
+        data.qddot[c] = js.solution[i];
     }
-    for (a, actuator) in model.actuators.iter().enumerate() {
-        let state = &mut data.actuators[a];
-        let default = actuator
-            .params
-            .activation
-            .map_or(0.0, |act| act.default_activation);
-        state.control = default;
-        state.activation = default;
-    }
-    force_stage::compute(plan, data);
-    contact_stage::compute(plan, data);
-    start_half_step(plan, world, data);
+    data.qdot_half.copy_from_slice(&data.qdot);
     Ok(())
 }
 
-/// Starts the leapfrog: rapier's speeds become `v(−h/2) = v₀ − (h/2)·a₀`, with the acceleration
-/// `a₀` at the initial state measured by one probe substep from it (then undone).
-///
-/// rapier's multibody step is symplectic Euler (`v' = v + h·a(q, v)`, `q' = q + h·v'`), which is the
-/// second-order leapfrog scheme when its speeds are read as mid-substep speeds. Started from `v₀`
-/// itself, every position would lead by `(h/2)·a₀·t` (measured before this fix: the prosthetic knee 3°
-/// ahead of OpenSim after 80 ms of actuator-driven swing at 2-ms substeps).
-fn start_half_step(plan: &SimPlan, world: &mut MultibodyWorld, data: &mut SimData) {
-    let h = plan.substep();
-    apply_forces(plan, world, data);
-    world.step();
-    world.read_state(&plan.layout, &mut data.qddot, &mut data.qdot_half);
-    for ((a, v1), v0) in data.qddot.iter_mut().zip(&data.qdot_half).zip(&data.qdot) {
-        *a = (v1 - v0) / h;
-    }
-    for ((v_half, v0), a) in data.qdot_half.iter_mut().zip(&data.qdot).zip(&data.qddot) {
-        *v_half = v0 - 0.5 * h * a;
-    }
-    // Locked coordinates keep zero speed and acceleration.
-    for (c, dof) in plan.layout.coordinates.iter().enumerate() {
-        if let CoordinateDof::Locked(_) = dof {
-            data.qdot_half[c] = 0.0;
-            data.qddot[c] = 0.0;
-        }
-    }
-    apply_forces(plan, world, data);
-    world.set_state(&plan.layout, &data.q, &data.qdot_half);
-}
-
-/// Rebuilds `data` from a snapshot restored into `world` (see [`super::SimSnapshot`]).
-pub(super) fn restore(
-    plan: &SimPlan,
-    world: &MultibodyWorld,
-    data: &mut SimData,
-    snapshot: &SimSnapshot,
-) {
-    let h = plan.substep();
+/// Rebuilds `data` from a snapshot of a tfa-backend simulator (see [`super::SimSnapshot`]).
+pub(super) fn restore(plan: &SimPlan, data: &mut SimData, snapshot: &SimSnapshot) {
     data.time = snapshot.time;
+    data.q.copy_from_slice(&snapshot.coordinates);
+    data.qdot.copy_from_slice(&snapshot.speeds);
+    data.qddot.copy_from_slice(&snapshot.qddot);
+    data.qdot_half.copy_from_slice(&snapshot.qdot_half);
     data.excitations.copy_from_slice(&snapshot.excitations);
     data.activations.copy_from_slice(&snapshot.activations);
     data.fibre_lengths.copy_from_slice(&snapshot.fibre_lengths);
@@ -219,14 +181,5 @@ pub(super) fn restore(
         state.control = u;
         state.activation = a;
     }
-    world.read_state(&plan.layout, &mut data.q, &mut data.qdot_half);
-    data.qdot_half.copy_from_slice(&snapshot.qdot_half);
-    data.qddot.copy_from_slice(&snapshot.qddot);
-    // The same expression as `kinematics_stage::update`.
-    for ((v, a), v_half) in data.qdot.iter_mut().zip(&data.qddot).zip(&data.qdot_half) {
-        *v = v_half + 0.5 * h * *a;
-    }
-    kinematics_stage::update_from_coordinates(plan, data);
-    force_stage::compute(plan, data);
-    contact_stage::compute(plan, data);
+    report(plan, data);
 }

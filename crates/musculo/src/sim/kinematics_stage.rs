@@ -13,7 +13,7 @@ use crate::multibody::MultibodyWorld;
 pub(super) fn update(plan: &SimPlan, world: &MultibodyWorld, data: &mut SimData, h: f64) {
     // `qdot` holds the previous half-step speeds until they are replaced below.
     data.qdot.copy_from_slice(&data.qdot_half);
-    world.read_state(&plan.layout, &mut data.q, &mut data.qdot_half);
+    world.read_state(&plan.rapier().layout, &mut data.q, &mut data.qdot_half);
     for ((v, a), v_half) in data
         .qdot
         .iter_mut()

@@ -1,71 +1,82 @@
 //! The simulator: `Sim::reset` and `Sim::step` (one 10-ms control step, controls held constant, as
-//! osim-rl integrates an OpenSim model), on a rapier3d-f64 reduced-coordinate multibody.
+//! osim-rl integrates an OpenSim model). Two integrators of the skeleton ([`DynamicsBackend`]):
+//! tfa's own joint-space dynamics in OpenSim's generalized coordinates (the default) and rapier3d-f64's
+//! reduced-coordinate multibody.
 //!
 //! # Stage order of one substep (each stage its own file)
 //!
-//! 1. [`kinematics_stage`] — coordinates and speeds from rapier's multibody → OpenSim body poses,
-//!    Jacobians and velocities (exact OpenSim joint semantics), muscle path geometry (MTU lengths,
-//!    lengthening speeds, moment arms).
-//! 2. [`force_stage`] — muscle tendon forces from (activation, fibre length, MTU length); generalized
-//!    forces τ = r·T; actuator forces a·F_opt; coordinate limit forces linearised for rapier.
-//! 3. [`contact_stage`] — Hunt–Crossley forces of the foot spheres on the ground half-space.
-//! 4. [`integrate_stage`] — forces into rapier (torque pairs, point forces, implicit per-DOF
-//!    spring + damping), one rapier step of `h`, then the muscle and actuator states advance by
-//!    backward Euler to the new configuration (activation implicit, fibre length implicit, solved to
-//!    convergence).
+//! tfa backend (default; velocity Verlet with implicit damping, see [`integrate_stage`]):
 //!
-//! Each substep ends with the force stages evaluated at the new state, so every reported quantity
-//! (muscle, actuator, GRF) belongs to the reported state (as OpenSim realizes a state to Dynamics) and
-//! is what the next substep applies (held over it). Actuator torques are applied at their exact mean
-//! over the substep (the activation's exponential approach to the held control).
+//! 1. [`integrate_stage`] — half kick and drift of (q, q̇) with the last acceleration.
+//! 2. [`kinematics_stage`] — OpenSim body poses, Jacobians and velocities (exact OpenSim joint
+//!    semantics), muscle path geometry (MTU lengths, lengthening speeds, moment arms).
+//! 3. [`state_stage`] — muscle activation and fibre length by backward Euler to the new
+//!    configuration (solved to convergence), actuator activation exactly.
+//! 4. [`force_stage`] — muscle tendon forces, τ = r·T; actuator forces a·F_opt; limit forces.
+//! 5. [`contact_stage`] — Hunt–Crossley forces of the foot spheres on the ground half-space.
+//! 6. [`dynamics_stage`] — mass matrix, bias forces and damping matrix ([`crate::dynamics`]).
+//! 7. [`integrate_stage`] — the implicit second half kick (one 14 × 14 Cholesky solve).
 //!
-//! # Half-step speeds
+//! rapier backend ([`rapier_stage`]): forces into rapier (torque pairs, point forces, implicit per-DOF
+//! spring + damping), one rapier step, then stages 2–5 at the new configuration.
 //!
-//! rapier's multibody step is symplectic Euler, i.e. leapfrog with its speeds read as the speeds of
-//! the middle of the last substep. The simulator starts it that way (a probe substep at reset measures
-//! the initial acceleration a₀ and rapier starts from v₀ − (h/2)a₀) and reports `q̇(t) ≈ v(t − h/2) +
-//! (h/2)·a`, with `a` the change of the half-step speeds over the last substep.
+//! After every control step every reported quantity (muscle, actuator, GRF) is evaluated at the
+//! reported state (as OpenSim realizes a state to Dynamics).
 //!
 //! # Accuracy and cost
 //!
-//! The integration is first order in the substep. Against OpenSim 4.6 (`tests/sim_opensim.rs`):
-//! 0.25-ms substeps meet the issue's tolerances (0.33° RMS worst coordinate airborne, GRF impulses
-//! within 2.2 %, pelvis height 0.14 mm RMS); the default 1-ms substeps reach 1.4°, 15 % and 9.7 mm.
-//! rapier's dense mass-matrix assembly is ≈ 45 % of a step (perf), tfa's stages ≈ 15 %.
+//! Against OpenSim 4.6 (`tests/sim_opensim.rs`, 300 ms under the fixture's excitations; tolerances of
+//! the issue 0.5° / 5 % / 5 mm):
+//!
+//! | backend, substeps | airborne worst RMS | contact impulse R / L | pelvis height RMS | `tfa bench` |
+//! |---|---|---|---|---|
+//! | tfa, 5 × 2 ms (default) | 0.27° (knee_angle_l) | 0.11 % / 1.9 % | 0.56 mm | ≈ 7 000–7 900 steps/s |
+//! | tfa, 10 × 1 ms | 0.28° | 0.08 % / 1.2 % | 0.29 mm | ≈ 4 500 |
+//! | rapier, 10 × 1 ms | 1.43° | 15.3 % / 12.9 % | 9.7 mm | ≈ 3 050 |
+//! | rapier, 40 × 0.25 ms | 0.32° | 2.2 % / 1.0 % | 0.14 mm | ≈ 800 |
+//!
+//! The tfa integrator is second order; a substep in which a prosthesis joint moves fast into its stiff
+//! limit is split into pieces (see [`integrate_stage`]); without the split 2-ms substeps are 2.3° off.
+//! rapier's integration is first order (symplectic Euler with implicit Coriolis terms) and its dense
+//! mass-matrix assembly (two quadratic forms and two LU factorisations per step) is ≈ 45 % of its step.
 //!
 //! # Muscle forces: generalized forces, not point forces
 //!
 //! The tendon tension is applied as the generalized forces τ_j = r_j·T (moment arms from OpenSim's exact
-//! kinematics, including knee_r's moving points and spline translation), as torque pairs on rapier's
-//! hinges. Applying the same tension as point forces along the path gives the same τ
+//! kinematics, including knee_r's moving points and spline translation) — with rapier as torque
+//! pairs on its hinges. Applying the same tension as point forces along the path gives the same τ
 //! (`geometry::path` tests Jᵀf = r·T); generalized forces are used because rapier's knee_r hinge has a
 //! fixed centre (see [`crate::multibody::layout`]), so point forces on rapier's links would see slightly
 //! different lever arms than OpenSim.
 //!
 //! # Deviations from OpenSim (each documented where it is made)
 //!
-//! - Fixed-step first-order integration instead of adaptive Runge–Kutta–Merson (above).
-//! - knee_r's spline translation is applied as a moving hinge frame (`multibody::layout`).
-//! - Zero principal moments of inertia (the pylons' Iyy) are raised to 10⁻⁶ kg·m² for rapier
-//!   (`multibody::world`).
-//! - Contact damping is partly implicit (`contact_stage`); limit forces are implicit spring-dampers
-//!   (`forces::limit_force`).
+//! - Fixed-step integration (second order with locally split substeps, or rapier's first order)
+//!   instead of adaptive Runge–Kutta–Merson (above).
+//! - tfa backend: limit and contact damping implicit (trapezoidal; `integrate_stage`).
+//! - rapier backend only: knee_r's spline translation is applied as a moving hinge frame
+//!   (`multibody::layout`); zero principal moments of inertia (the pylons' Iyy) are raised to
+//!   10⁻⁶ kg·m² (`multibody::world`); contact damping partly implicit (`contact_stage`); limit forces
+//!   implicit spring-dampers (`forces::limit_force`).
 //! - Controls and excitations are clamped to their ranges (OpenSim does not clamp; osim-rl clips).
 
 mod contact_stage;
 mod data;
+mod dynamics_stage;
 mod force_stage;
 mod integrate_stage;
 mod kinematics_stage;
 mod plan;
+mod rapier_stage;
 mod snapshot;
+mod state_stage;
 
 use std::fmt;
 use std::sync::Arc;
 
-pub use data::{ActuatorState, FootForce, SimData};
-pub use plan::{ContactSphere, SimPlan};
-pub use snapshot::SimSnapshot;
+pub use data::{ActuatorState, FootForce, JointSpaceData, SimData};
+pub use plan::{ContactSphere, CoordinateLimit, RapierPlan, SimPlan};
+pub use snapshot::{RapierSnapshot, SimSnapshot};
 
 use crate::model::Model;
 use crate::multibody::MultibodyWorld;
@@ -76,22 +87,37 @@ use crate::multibody::MultibodyWorld;
 pub struct SimConfig {
     /// Control step (s); controls are held constant over it. Default 0.01 (osim-rl).
     pub control_dt: f64,
-    /// Substeps per control step. Default 10 (1-ms substeps).
+    /// Substeps per control step. Default 5 (2-ms substeps).
     ///
-    /// Measured against OpenSim 4.6 (`tests/sim_opensim.rs`, 300 ms under the fixture's excitations):
-    /// the integration is first order, so errors scale with the substep. At 40 substeps (0.25 ms) every
-    /// rotational coordinate is within 0.33° RMS of OpenSim airborne and the per-foot vertical GRF
-    /// impulse within 2.5 %; at the default 10 the worst coordinate (the light prosthetic knee driven by
-    /// ±150 N·m) is 1.4° RMS off. Larger substeps stay stable (implicit limit and contact damping) but
-    /// lose accuracy quickly; 5 ms is the stability limit of the contact.
+    /// Measured against OpenSim 4.6 (see the table in [`crate::sim`]): with the tfa backend 5 substeps
+    /// keep every rotational coordinate within 0.27° RMS of OpenSim airborne and the per-foot vertical
+    /// GRF impulse within 2 %; 4 substeps are 0.77–1.1° off. The rapier backend is first order and needs
+    /// 40 substeps (0.25 ms) for the same tolerances.
     pub substeps: usize,
+    /// Who integrates the skeleton. Default [`DynamicsBackend::Tfa`].
+    #[serde(default)]
+    pub dynamics: DynamicsBackend,
+}
+
+/// The integrator of the skeleton's equations of motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DynamicsBackend {
+    /// tfa's joint-space dynamics in OpenSim's generalized coordinates ([`crate::dynamics`]),
+    /// velocity Verlet with implicit damping (`integrate_stage`): second order.
+    #[default]
+    Tfa,
+    /// rapier3d-f64's reduced-coordinate multibody ([`crate::multibody`]): symplectic Euler with
+    /// implicit Coriolis terms and implicit joint springs/dampers (`rapier_stage`): first order.
+    Rapier,
 }
 
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
             control_dt: 0.01,
-            substeps: 10,
+            substeps: 5,
+            dynamics: DynamicsBackend::Tfa,
         }
     }
 }
@@ -190,10 +216,10 @@ impl fmt::Display for SimError {
 
 impl std::error::Error for SimError {}
 
-/// One simulated model: static plan (shared), rapier world and mutable data.
+/// One simulated model: static plan (shared), rapier world (rapier backend) and mutable data.
 pub struct Sim {
     plan: Arc<SimPlan>,
-    world: MultibodyWorld,
+    world: Option<MultibodyWorld>,
     data: SimData,
     diverged: bool,
 }
@@ -207,8 +233,8 @@ impl Sim {
 
     /// A simulator sharing an existing plan (cheap; for vectorised environments).
     pub fn from_plan(plan: Arc<SimPlan>) -> Sim {
-        let world = MultibodyWorld::new(&plan.model, &plan.layout, plan.substep());
-        // (`reset` below builds its own world; this one only makes the struct whole.)
+        // (`reset` below builds the rapier world of the rapier backend.)
+        let world = None;
         let data = SimData::new(&plan);
         let mut sim = Sim {
             plan,
@@ -256,10 +282,20 @@ impl Sim {
                 });
             }
         }
-        // A fresh rapier world: rapier's joint coordinates are set by displacements from their current
-        // values, so reusing the world would make a reset depend (by round-off) on the episode before.
-        self.world = MultibodyWorld::new(&self.plan.model, &self.plan.layout, self.plan.substep());
-        integrate_stage::reset(&self.plan, &mut self.world, &mut self.data, init)?;
+        match self.plan.config.dynamics {
+            DynamicsBackend::Tfa => integrate_stage::reset(&self.plan, &mut self.data, init)?,
+            DynamicsBackend::Rapier => {
+                // A fresh rapier world: rapier's joint coordinates are set by displacements from their
+                // current values, so reusing the world would make a reset depend (by round-off) on the
+                // episode before.
+                let world = self.world.insert(MultibodyWorld::new(
+                    &self.plan.model,
+                    &self.plan.rapier().layout,
+                    self.plan.substep(),
+                ));
+                rapier_stage::reset(&self.plan, world, &mut self.data, init)?;
+            }
+        }
         self.diverged = false;
         Ok(())
     }
@@ -275,8 +311,22 @@ impl Sim {
         }
         self.set_controls(controls)?;
         let plan = &self.plan;
-        for _ in 0..plan.config.substeps {
-            integrate_stage::substep(plan, &mut self.world, &mut self.data);
+        match &mut self.world {
+            None => {
+                let h = plan.substep();
+                for _ in 0..plan.config.substeps {
+                    let pieces = integrate_stage::pieces(plan, &self.data);
+                    for _ in 0..pieces {
+                        integrate_stage::substep(plan, &mut self.data, h / pieces as f64);
+                    }
+                }
+                integrate_stage::report(plan, &mut self.data);
+            }
+            Some(world) => {
+                for _ in 0..plan.config.substeps {
+                    rapier_stage::substep(plan, world, &mut self.data);
+                }
+            }
         }
         self.data.time += plan.config.control_dt;
         if self.data.is_finite() {
@@ -323,18 +373,25 @@ impl Sim {
 
     /// A complete copy of the state (see [`SimSnapshot`]).
     pub fn snapshot(&self) -> SimSnapshot {
-        let (root_translation, root_rotation, hinge_angles, generalized_velocity) =
-            self.world.raw_state();
         let d = &self.data;
+        let rapier = self.world.as_ref().map(|world| {
+            let (root_translation, root_rotation, hinge_angles, generalized_velocity) =
+                world.raw_state();
+            RapierSnapshot {
+                root_translation,
+                root_rotation,
+                hinge_angles,
+                generalized_velocity,
+                hinge_frames: world.hinge_parent_frames(),
+            }
+        });
         SimSnapshot {
             time: d.time,
-            root_translation,
-            root_rotation,
-            hinge_angles,
-            generalized_velocity,
-            hinge_frames: self.world.hinge_parent_frames(),
+            coordinates: d.q.clone(),
+            speeds: d.qdot.clone(),
             qdot_half: d.qdot_half.clone(),
             qddot: d.qddot.clone(),
+            rapier,
             excitations: d.excitations.clone(),
             activations: d.activations.clone(),
             fibre_lengths: d.fibre_lengths.clone(),
@@ -350,14 +407,14 @@ impl Sim {
         let model = &self.plan.model;
         let checks = [
             (
-                "snapshot hinge angles",
-                snapshot.hinge_angles.len(),
-                self.plan.layout.links.len(),
+                "snapshot coordinates",
+                snapshot.coordinates.len(),
+                model.coordinates.len(),
             ),
             (
-                "snapshot hinge frames",
-                snapshot.hinge_frames.len(),
-                self.plan.layout.links.len(),
+                "snapshot speeds",
+                snapshot.speeds.len(),
+                model.coordinates.len(),
             ),
             (
                 "snapshot qdot_half",
@@ -404,29 +461,61 @@ impl Sim {
                 });
             }
         }
-        let mut world = MultibodyWorld::new(model, &self.plan.layout, self.plan.substep());
-        if snapshot.generalized_velocity.len() != world.multibody().ndofs() {
-            return Err(SimError::Dimension {
-                what: "snapshot generalized velocity",
-                expected: world.multibody().ndofs(),
-                actual: snapshot.generalized_velocity.len(),
-            });
+        match (&snapshot.rapier, self.plan.config.dynamics) {
+            (None, DynamicsBackend::Tfa) => {
+                integrate_stage::restore(&self.plan, &mut self.data, snapshot);
+            }
+            (Some(rapier), DynamicsBackend::Rapier) => {
+                let layout = &self.plan.rapier().layout;
+                let mut world = MultibodyWorld::new(model, layout, self.plan.substep());
+                for (what, actual, expected) in [
+                    (
+                        "snapshot generalized velocity",
+                        rapier.generalized_velocity.len(),
+                        world.multibody().ndofs(),
+                    ),
+                    (
+                        "snapshot hinge angles",
+                        rapier.hinge_angles.len(),
+                        layout.links.len(),
+                    ),
+                    (
+                        "snapshot hinge frames",
+                        rapier.hinge_frames.len(),
+                        layout.links.len(),
+                    ),
+                ] {
+                    if actual != expected {
+                        return Err(SimError::Dimension {
+                            what,
+                            expected,
+                            actual,
+                        });
+                    }
+                }
+                world.set_hinge_parent_frames(&rapier.hinge_frames);
+                world.set_raw_state(
+                    rapier.root_translation,
+                    rapier.root_rotation,
+                    &rapier.hinge_angles,
+                    &rapier.generalized_velocity,
+                );
+                let world = self.world.insert(world);
+                rapier_stage::restore(&self.plan, world, &mut self.data, snapshot);
+            }
+            (_, backend) => {
+                return Err(SimError::Model(format!(
+                    "the snapshot was taken with another dynamics backend than this simulator's \
+                     ({backend:?})"
+                )));
+            }
         }
-        world.set_hinge_parent_frames(&snapshot.hinge_frames);
-        world.set_raw_state(
-            snapshot.root_translation,
-            snapshot.root_rotation,
-            &snapshot.hinge_angles,
-            &snapshot.generalized_velocity,
-        );
-        self.world = world;
-        integrate_stage::restore(&self.plan, &self.world, &mut self.data, snapshot);
         self.diverged = snapshot.diverged;
         Ok(())
     }
 
-    /// The rapier world (for advanced inspection).
-    pub fn world(&self) -> &MultibodyWorld {
-        &self.world
+    /// The rapier world (rapier backend only; for advanced inspection).
+    pub fn world(&self) -> Option<&MultibodyWorld> {
+        self.world.as_ref()
     }
 }

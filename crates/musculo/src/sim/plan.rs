@@ -1,11 +1,13 @@
 //! The static part of a simulation, built once per model and shared (`Arc`) by every environment:
-//! the rapier layout, OpenSim kinematics and path geometry, compiled muscles, and the contact pairs.
+//! OpenSim kinematics, joint-space dynamics and path geometry, compiled muscles, the contact pairs,
+//! and with the rapier backend the rapier layout.
 
 use std::sync::Arc;
 
 use nalgebra::Vector3;
 
-use super::{SimConfig, SimError};
+use super::{DynamicsBackend, SimConfig, SimError};
+use crate::dynamics::JointSpaceDynamics;
 use crate::forces::CoordinateLimitParams;
 use crate::forces::contact::{HalfSpace, HuntCrossleyContact};
 use crate::geometry::PathGeometry;
@@ -22,8 +24,6 @@ pub struct ContactSphere {
     pub name: String,
     /// OpenSim body carrying the sphere.
     pub body: BodyIndex,
-    /// rapier link carrying that body.
-    pub link: LinkIndex,
     /// Sphere centre in the body frame (m).
     pub centre_in_body: Vector3<f64>,
     /// Radius (m).
@@ -37,15 +37,28 @@ pub struct ContactSphere {
     pub foot: usize,
 }
 
-/// A coordinate limit force on a hinge.
+/// A coordinate limit force.
 #[derive(Debug, Clone, PartialEq)]
-pub struct LimitOnHinge {
+pub struct CoordinateLimit {
     /// Coordinate.
     pub coordinate: CoordinateIndex,
-    /// rapier link of the hinge.
-    pub link: LinkIndex,
     /// Parameters (SI).
     pub params: CoordinateLimitParams,
+}
+
+/// The rapier backend's static data: how the model maps onto rapier's multibody.
+#[derive(Debug, Clone)]
+pub struct RapierPlan {
+    /// OpenSim joints → rapier links.
+    pub layout: MultibodyLayout,
+    /// Hinge link of every actuator's coordinate (model actuator order).
+    pub actuator_links: Vec<LinkIndex>,
+    /// rapier link carrying each contact sphere (order of [`SimPlan::spheres`]).
+    pub sphere_links: Vec<LinkIndex>,
+    /// Hinge link of each coordinate that is a hinge DOF (`None` otherwise).
+    pub hinge_of: Vec<Option<LinkIndex>>,
+    /// Index into [`SimPlan::limits`] of the limit force on each coordinate (`None` if none).
+    pub limit_of: Vec<Option<usize>>,
 }
 
 /// Everything static about a simulation.
@@ -55,26 +68,22 @@ pub struct SimPlan {
     pub model: Arc<Model>,
     /// Settings.
     pub config: SimConfig,
-    /// OpenSim joints → rapier links.
-    pub layout: MultibodyLayout,
     /// OpenSim-exact forward kinematics.
     pub kinematics: Kinematics,
     /// Muscle path geometry.
     pub paths: PathGeometry,
+    /// Joint-space dynamics (tfa backend; always built).
+    pub dynamics: JointSpaceDynamics,
     /// Compiled muscles (model order).
     pub muscles: Vec<ThelenMuscle>,
-    /// Hinge link of every actuator's coordinate (model actuator order).
-    pub actuator_links: Vec<LinkIndex>,
-    /// Limit forces on hinges.
-    pub limits: Vec<LimitOnHinge>,
+    /// Coordinate limit forces (model order).
+    pub limits: Vec<CoordinateLimit>,
     /// Contact spheres.
     pub spheres: Vec<ContactSphere>,
     /// HuntCrossleyForce names (one "foot" each, model order).
     pub feet: Vec<String>,
-    /// Hinge link of each coordinate that is a hinge DOF (`None` otherwise).
-    pub hinge_of: Vec<Option<LinkIndex>>,
-    /// Index into `limits` of the limit force on each coordinate (`None` if none).
-    pub limit_of: Vec<Option<usize>>,
+    /// The rapier backend's data (`None` with the tfa backend).
+    pub rapier: Option<RapierPlan>,
     control_names: Vec<String>,
 }
 
@@ -87,7 +96,6 @@ impl SimPlan {
                 config.control_dt, config.substeps
             )));
         }
-        let layout = MultibodyLayout::new(&model).map_err(|e| SimError::Model(e.to_string()))?;
         let kinematics = Kinematics::new(&model).map_err(|e| SimError::Model(e.to_string()))?;
         let paths =
             PathGeometry::new(&model, &kinematics).map_err(|e| SimError::Model(e.to_string()))?;
@@ -99,6 +107,144 @@ impl SimPlan {
                     .map_err(|e| SimError::Model(format!("muscle `{}`: {e}", m.name)))
             })
             .collect::<Result<Vec<_>, _>>()?;
+        let limits: Vec<CoordinateLimit> = model
+            .limit_forces
+            .iter()
+            .map(|l| CoordinateLimit {
+                coordinate: l.coordinate,
+                params: l.params,
+            })
+            .collect();
+        let mut limit_of = vec![None; model.coordinates.len()];
+        for (k, limit) in limits.iter().enumerate() {
+            if limit_of[limit.coordinate].is_some() {
+                return Err(SimError::Model(format!(
+                    "two coordinate limit forces act on `{}` (one is supported)",
+                    model.coordinates[limit.coordinate].name
+                )));
+            }
+            limit_of[limit.coordinate] = Some(k);
+        }
+        let (spheres, feet) = contact_spheres(&model)?;
+        let rapier = match config.dynamics {
+            DynamicsBackend::Tfa => None,
+            DynamicsBackend::Rapier => Some(RapierPlan::new(&model, &spheres, limit_of)?),
+        };
+        let control_names = model
+            .muscles
+            .iter()
+            .map(|m| m.name.clone())
+            .chain(model.actuators.iter().map(|a| a.name.clone()))
+            .collect();
+        let dynamics = JointSpaceDynamics::new(&model, &kinematics);
+        Ok(SimPlan {
+            dynamics,
+            model,
+            config,
+            kinematics,
+            paths,
+            muscles,
+            limits,
+            spheres,
+            feet,
+            rapier,
+            control_names,
+        })
+    }
+
+    /// The rapier backend's data.
+    ///
+    /// # Panics
+    /// With the tfa backend (only the rapier stage calls this).
+    pub fn rapier(&self) -> &RapierPlan {
+        self.rapier
+            .as_ref()
+            .expect("the rapier plan exists with the rapier backend")
+    }
+
+    /// Substep length h = control_dt / substeps (s).
+    pub fn substep(&self) -> f64 {
+        self.config.control_dt / self.config.substeps as f64
+    }
+
+    /// Names of the controls `Sim::step` takes: the muscles (model order), then the coordinate
+    /// actuators (model order).
+    pub fn control_names(&self) -> &[String] {
+        &self.control_names
+    }
+
+    /// Number of controls.
+    pub fn n_controls(&self) -> usize {
+        self.control_names.len()
+    }
+}
+
+/// Every sphere–half-space pair of the model's HuntCrossleyForces, and the forces' names (feet).
+fn contact_spheres(model: &Model) -> Result<(Vec<ContactSphere>, Vec<String>), SimError> {
+    let mut spheres = Vec::new();
+    let mut feet = Vec::new();
+    for force in &model.contact_forces {
+        let foot = feet.len();
+        feet.push(force.name.clone());
+        for contact in &force.contacts {
+            let planes: Vec<_> = contact
+                .geometry
+                .iter()
+                .map(|&g| &model.contact_geometry[g])
+                .filter(|g| matches!(g.shape, ContactShape::HalfSpace))
+                .collect();
+            for &g in &contact.geometry {
+                let geometry = &model.contact_geometry[g];
+                let ContactShape::Sphere { radius } = geometry.shape else {
+                    continue;
+                };
+                for plane in &planes {
+                    if plane.body != 0 {
+                        return Err(SimError::Model(format!(
+                            "contact `{}`: half-space `{}` must be on ground",
+                            force.name, plane.name
+                        )));
+                    }
+                    if geometry.body == 0 {
+                        return Err(SimError::Model(format!(
+                            "contact sphere `{}` is on ground",
+                            geometry.name
+                        )));
+                    }
+                    let frame = Pose::from_offset_frame(&plane.frame);
+                    let sphere_frame = Pose::from_offset_frame(&geometry.frame);
+                    let pair = HuntCrossleyContact::same_material(&contact.params)
+                        .map_err(|e| SimError::Model(format!("contact `{}`: {e}", force.name)))?;
+                    // Simbody's half-space occupies x > 0 of its frame: outward normal −X.
+                    let normal = -(frame.rotation * Vector3::x());
+                    spheres.push(ContactSphere {
+                        name: geometry.name.clone(),
+                        body: geometry.body,
+                        centre_in_body: sphere_frame.translation,
+                        radius,
+                        half_space: HalfSpace {
+                            point: frame.translation.into(),
+                            normal: normal.into(),
+                        },
+                        contact: pair,
+                        foot,
+                    });
+                }
+            }
+        }
+    }
+    Ok((spheres, feet))
+}
+
+impl RapierPlan {
+    /// Maps the model onto rapier's multibody; fails with a named reason where rapier cannot represent
+    /// it (actuators and limits must act on hinge degrees of freedom).
+    fn new(
+        model: &Model,
+        spheres: &[ContactSphere],
+        limit_of: Vec<Option<usize>>,
+    ) -> Result<RapierPlan, SimError> {
+        let layout = MultibodyLayout::new(model).map_err(|e| SimError::Model(e.to_string()))?;
         let hinge_of: Vec<Option<LinkIndex>> = layout
             .coordinates
             .iter()
@@ -120,120 +266,23 @@ impl SimPlan {
             .iter()
             .map(|a| hinge(a.coordinate, &format!("actuator `{}`", a.name)))
             .collect::<Result<Vec<_>, _>>()?;
-        let limits = model
-            .limit_forces
+        for l in &model.limit_forces {
+            hinge(l.coordinate, &format!("limit force `{}`", l.name))?;
+        }
+        let sphere_links = spheres
             .iter()
-            .map(|l| {
-                Ok(LimitOnHinge {
-                    coordinate: l.coordinate,
-                    link: hinge(l.coordinate, &format!("limit force `{}`", l.name))?,
-                    params: l.params,
+            .map(|s| {
+                layout.bodies[s.body].link.ok_or_else(|| {
+                    SimError::Model(format!("contact sphere `{}` is on ground", s.name))
                 })
             })
-            .collect::<Result<Vec<_>, SimError>>()?;
-
-        let mut limit_of = vec![None; model.coordinates.len()];
-        for (k, limit) in limits.iter().enumerate() {
-            if limit_of[limit.coordinate].is_some() {
-                return Err(SimError::Model(format!(
-                    "two coordinate limit forces act on `{}` (one is supported)",
-                    model.coordinates[limit.coordinate].name
-                )));
-            }
-            limit_of[limit.coordinate] = Some(k);
-        }
-        let mut spheres = Vec::new();
-        let mut feet = Vec::new();
-        for force in &model.contact_forces {
-            let foot = feet.len();
-            feet.push(force.name.clone());
-            for contact in &force.contacts {
-                let planes: Vec<_> = contact
-                    .geometry
-                    .iter()
-                    .map(|&g| &model.contact_geometry[g])
-                    .filter(|g| matches!(g.shape, ContactShape::HalfSpace))
-                    .collect();
-                for &g in &contact.geometry {
-                    let geometry = &model.contact_geometry[g];
-                    let ContactShape::Sphere { radius } = geometry.shape else {
-                        continue;
-                    };
-                    for plane in &planes {
-                        if plane.body != 0 {
-                            return Err(SimError::Model(format!(
-                                "contact `{}`: half-space `{}` must be on ground",
-                                force.name, plane.name
-                            )));
-                        }
-                        let frame = Pose::from_offset_frame(&plane.frame);
-                        let link = layout.bodies[geometry.body].link.ok_or_else(|| {
-                            SimError::Model(format!(
-                                "contact sphere `{}` is on ground",
-                                geometry.name
-                            ))
-                        })?;
-                        let sphere_frame = Pose::from_offset_frame(&geometry.frame);
-                        let pair =
-                            HuntCrossleyContact::same_material(&contact.params).map_err(|e| {
-                                SimError::Model(format!("contact `{}`: {e}", force.name))
-                            })?;
-                        // Simbody's half-space occupies x > 0 of its frame: outward normal −X.
-                        let normal = -(frame.rotation * Vector3::x());
-                        spheres.push(ContactSphere {
-                            name: geometry.name.clone(),
-                            body: geometry.body,
-                            link,
-                            centre_in_body: sphere_frame.translation,
-                            radius,
-                            half_space: HalfSpace {
-                                point: frame.translation.into(),
-                                normal: normal.into(),
-                            },
-                            contact: pair,
-                            foot,
-                        });
-                    }
-                }
-            }
-        }
-
-        let control_names = model
-            .muscles
-            .iter()
-            .map(|m| m.name.clone())
-            .chain(model.actuators.iter().map(|a| a.name.clone()))
-            .collect();
-        Ok(SimPlan {
-            model,
-            config,
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(RapierPlan {
             layout,
-            kinematics,
-            paths,
-            muscles,
             actuator_links,
-            limits,
-            spheres,
-            feet,
+            sphere_links,
             hinge_of,
             limit_of,
-            control_names,
         })
-    }
-
-    /// Substep length h = control_dt / substeps (s).
-    pub fn substep(&self) -> f64 {
-        self.config.control_dt / self.config.substeps as f64
-    }
-
-    /// Names of the controls `Sim::step` takes: the muscles (model order), then the coordinate
-    /// actuators (model order).
-    pub fn control_names(&self) -> &[String] {
-        &self.control_names
-    }
-
-    /// Number of controls.
-    pub fn n_controls(&self) -> usize {
-        self.control_names.len()
     }
 }

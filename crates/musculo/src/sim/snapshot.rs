@@ -1,11 +1,11 @@
 //! A complete, serialisable copy of a simulator's state, so that a run restored from it continues
 //! bit-identically (PPO's `--resume`).
 //!
-//! What is stored is exactly what the next substep reads: rapier's joint coordinates (root translation and
-//! rotation, each hinge angle) and generalized velocity, tfa's half-step speed history, and the muscle
-//! and actuator states. Everything else (link poses, Jacobians, forces) is a deterministic function of
-//! these and is recomputed on restore, into a freshly built rapier world (so no floating-point history
-//! of the world being restored into leaks in).
+//! What is stored is exactly what the next substep reads: the coordinates, speeds, accelerations and
+//! half-step speeds, the muscle and actuator states, and with the rapier backend rapier's own joint
+//! coordinates and generalized velocity. Everything else (poses, Jacobians, forces) is a deterministic
+//! function of these and is recomputed on restore (with rapier, into a freshly built world, so no
+//! floating-point history of the world being restored into leaks in).
 
 use serde::{Deserialize, Serialize};
 
@@ -14,20 +14,16 @@ use serde::{Deserialize, Serialize};
 pub struct SimSnapshot {
     /// Simulated time (s).
     pub time: f64,
-    /// rapier root joint translation (m).
-    pub root_translation: [f64; 3],
-    /// rapier root joint rotation, quaternion `[x, y, z, w]`.
-    pub root_rotation: [f64; 4],
-    /// rapier hinge angle of every link (0 for the root), layout link order (rad).
-    pub hinge_angles: Vec<f64>,
-    /// rapier generalized velocity.
-    pub generalized_velocity: Vec<f64>,
-    /// Parent-side hinge frames `[tx, ty, tz, qx, qy, qz, qw]` per layout link (moved by coupled offsets).
-    pub hinge_frames: Vec<[f64; 7]>,
+    /// Coordinate values (model coordinate order).
+    pub coordinates: Vec<f64>,
+    /// Coordinate speeds (model coordinate order).
+    pub speeds: Vec<f64>,
     /// Half-step coordinate speeds (model coordinate order).
     pub qdot_half: Vec<f64>,
-    /// Acceleration estimate (model coordinate order).
+    /// Accelerations (model coordinate order).
     pub qddot: Vec<f64>,
+    /// rapier's state (rapier backend only).
+    pub rapier: Option<RapierSnapshot>,
     /// Muscle excitations.
     pub excitations: Vec<f64>,
     /// Muscle activations.
@@ -40,4 +36,19 @@ pub struct SimSnapshot {
     pub actuator_activations: Vec<f64>,
     /// Whether the state had diverged.
     pub diverged: bool,
+}
+
+/// rapier's multibody state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RapierSnapshot {
+    /// rapier root joint translation (m).
+    pub root_translation: [f64; 3],
+    /// rapier root joint rotation, quaternion `[x, y, z, w]`.
+    pub root_rotation: [f64; 4],
+    /// rapier hinge angle of every link (0 for the root), layout link order (rad).
+    pub hinge_angles: Vec<f64>,
+    /// rapier generalized velocity.
+    pub generalized_velocity: Vec<f64>,
+    /// Parent-side hinge frames `[tx, ty, tz, qx, qy, qz, qw]` per layout link (moved by coupled offsets).
+    pub hinge_frames: Vec<[f64; 7]>,
 }

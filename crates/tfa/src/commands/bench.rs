@@ -29,9 +29,12 @@ pub struct BenchArgs {
     /// Control steps per round.
     #[arg(long, default_value_t = 2000)]
     pub steps: usize,
-    /// Substeps per control step (default: the simulator's).
+    /// Substeps per 10-ms control step (default: the simulator's, 5).
     #[arg(long)]
     pub substeps: Option<usize>,
+    /// Skeleton integrator: `tfa` (joint-space velocity Verlet, the default) or `rapier`.
+    #[arg(long, value_parser = crate::io::parse_dynamics)]
+    pub dynamics: Option<musculo::sim::DynamicsBackend>,
     /// Seed of the controls and start frames.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -44,6 +47,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let mut config = SimConfig::default();
     if let Some(substeps) = args.substeps {
         config.substeps = substeps;
+    }
+    if let Some(dynamics) = args.dynamics {
+        config.dynamics = dynamics;
     }
     let mut sim = Sim::new(model.clone(), config).map_err(|e| anyhow::anyhow!("{e}"))?;
     let ty = model
@@ -89,7 +95,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     rates.sort_by(f64::total_cmp);
     let median = rates[rates.len() / 2];
     println!(
-        "control_steps_per_s={median:.0} (substeps={}, rounds={}, steps/round={}, min={:.0}, max={:.0})",
+        "control_steps_per_s={median:.0} (dynamics={:?}, substeps={}, rounds={}, steps/round={}, min={:.0}, max={:.0})",
+        config.dynamics,
         config.substeps,
         rates.len(),
         args.steps,

@@ -891,7 +891,8 @@ pub(crate) mod tests {
             record
                 .muscle_forces
                 .iter()
-                .all(|(_, f)| f.iter().all(|&x| x >= 0.0))
+                // (round-off of a slack muscle's zero force may be −1e-15 N)
+                .all(|(_, f)| f.iter().all(|&x| x >= -1e-9))
         );
     }
 }

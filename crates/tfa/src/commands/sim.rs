@@ -32,9 +32,12 @@ pub struct SimArgs {
     /// Output CSV (one row per step boundary t = 0, 0.01, …); the resolved inputs go to `<out>.config.toml`.
     #[arg(long)]
     pub out: PathBuf,
-    /// Substeps per 10-ms control step (default: the simulator's, 10).
+    /// Substeps per 10-ms control step (default: the simulator's, 5).
     #[arg(long)]
     pub substeps: Option<usize>,
+    /// Skeleton integrator: `tfa` (joint-space velocity Verlet, the default) or `rapier`.
+    #[arg(long, value_parser = crate::io::parse_dynamics)]
+    pub dynamics: Option<musculo::sim::DynamicsBackend>,
 }
 
 #[derive(Serialize)]
@@ -195,6 +198,9 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let mut config = SimConfig::default();
     if let Some(substeps) = args.substeps {
         config.substeps = substeps;
+    }
+    if let Some(dynamics) = args.dynamics {
+        config.dynamics = dynamics;
     }
     let mut sim = Sim::new(model.clone(), config)
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.model.display()))?;

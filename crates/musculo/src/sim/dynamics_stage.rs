@@ -1,0 +1,72 @@
+//! Stage 4a (tfa backend) — reads body poses, Jacobians and velocities, `tau`, the sphere forces and
+//! the limit and contact damping; writes the joint-space equations of motion at the current state:
+//! mass matrix M, bias c(q, q̇), generalized force f = τ + Σ J_Pᵀ F_P − c and damping matrix
+//! D = diag(limit damping) + Σ J_Pᵀ D_P J_P (free coordinates; see [`crate::dynamics`]).
+
+use super::data::SimData;
+use super::plan::SimPlan;
+use nalgebra::Vector3;
+
+/// Assembles M, c, f and D at the current state.
+pub(super) fn compute(plan: &SimPlan, data: &mut SimData) {
+    let dynamics = &plan.dynamics;
+    let n = dynamics.n_free();
+    let js = &mut data.joint_space;
+    js.mass.fill(0.0);
+    dynamics.add_mass_matrix(
+        &plan.kinematics,
+        &data.kinematics,
+        &mut js.scratch,
+        &mut js.mass,
+    );
+    dynamics.inertial_forces(
+        &plan.kinematics,
+        &data.q,
+        &data.qdot,
+        None,
+        &data.kinematics,
+        &data.body_velocities,
+        &mut js.scratch,
+        &mut js.bias,
+    );
+    for (i, &c) in dynamics.free_coordinates().iter().enumerate() {
+        js.force[i] = data.tau[c] - js.bias[c];
+    }
+    js.damping.fill(0.0);
+    for (limit, &(_, _, damping)) in plan.limits.iter().zip(&data.limit_springs) {
+        if let Some(i) = dynamics.free_index(limit.coordinate) {
+            js.damping[i * n + i] += damping;
+        }
+    }
+    for ((sphere, (force, point)), &(d_normal, d_tangent)) in plan
+        .spheres
+        .iter()
+        .zip(&data.sphere_forces)
+        .zip(&data.sphere_damping)
+    {
+        if *force == Vector3::zeros() {
+            continue;
+        }
+        let normal = Vector3::from(sphere.half_space.normal);
+        let origin = data.kinematics.pose(sphere.body).translation;
+        let jacobian = data.kinematics.jacobian(&plan.kinematics, sphere.body);
+        let columns = &mut js.columns[..jacobian.coordinates.len()];
+        for (i, column) in columns.iter_mut().enumerate() {
+            *column = jacobian.linear[i] + jacobian.angular[i].cross(&(point - origin));
+        }
+        for (i, &ci) in jacobian.coordinates.iter().enumerate() {
+            let Some(fi) = dynamics.free_index(ci) else {
+                continue;
+            };
+            js.force[fi] += columns[i].dot(force);
+            let along_i = columns[i].dot(&normal);
+            for (j, &cj) in jacobian.coordinates.iter().enumerate() {
+                let Some(fj) = dynamics.free_index(cj) else {
+                    continue;
+                };
+                js.damping[fi * n + fj] += d_tangent * columns[i].dot(&columns[j])
+                    + (d_normal - d_tangent) * along_i * columns[j].dot(&normal);
+            }
+        }
+    }
+}

@@ -1,0 +1,72 @@
+//! Stage 3b — the muscle and actuator states: advanced over a substep to the configuration just
+//! reached (activation and fibre length by backward Euler solved to convergence, actuator activation
+//! exactly), and set to their defaults with fibres at equilibrium on reset.
+
+use super::SimError;
+use super::data::SimData;
+use super::plan::SimPlan;
+use crate::forces::actuator::actuator_activation_step;
+use crate::muscle::{
+    activation_step_implicit, initial_fibre_equilibrium, integrate_fibre_implicit,
+};
+
+/// Advances muscle activation and fibre length by backward Euler, and actuator activation exactly
+/// (control held), over `h` to the configuration in `data` (the end of the substep).
+pub(super) fn advance_muscle_and_actuator_states(plan: &SimPlan, data: &mut SimData, h: f64) {
+    for (m, muscle) in plan.muscles.iter().enumerate() {
+        let a_next = activation_step_implicit(muscle, data.activations[m], data.excitations[m], h);
+        data.activations[m] = a_next;
+        let geometry = &data.geometry.muscles[m];
+        // Only non-finite inputs fail; the state is then already non-finite and is reported.
+        data.fibre_lengths[m] = integrate_fibre_implicit(
+            muscle,
+            a_next,
+            data.fibre_lengths[m],
+            geometry.length,
+            geometry.lengthening_speed,
+            h,
+        )
+        .unwrap_or(f64::NAN);
+    }
+    for (a, actuator) in plan.model.actuators.iter().enumerate() {
+        if let Some(activation) = &actuator.params.activation {
+            let state = &mut data.actuators[a];
+            state.activation =
+                actuator_activation_step(activation, state.activation, state.control, h);
+        }
+    }
+}
+
+/// Muscle and actuator activations at their model defaults, fibre lengths at equilibrium with the
+/// path geometry in `data` (OpenSim's `initSystem` + `equilibrateMuscles`).
+pub(super) fn set_default_activations(plan: &SimPlan, data: &mut SimData) -> Result<(), SimError> {
+    let model = &plan.model;
+    for (m, muscle) in plan.muscles.iter().enumerate() {
+        let a = muscle.clamp_activation(muscle.params.default_activation);
+        data.activations[m] = a;
+        data.excitations[m] = model.muscles[m].min_control;
+        let geometry = &data.geometry.muscles[m];
+        // OpenSim's velocity-aware equilibrium (what `equilibrateMuscles` does). Where OpenSim would
+        // throw `MuscleCannotEquilibrate` — fast lengthening at long MTU lengths, e.g. perturbed random
+        // start states — tfa falls back to the static equilibrium (MTU speed 0) instead of failing the
+        // reset; only if that fails too is the reset an error.
+        let equilibrium =
+            initial_fibre_equilibrium(muscle, a, geometry.length, geometry.lengthening_speed)
+                .or_else(|_| initial_fibre_equilibrium(muscle, a, geometry.length, 0.0))
+                .map_err(|e| SimError::Equilibrium {
+                    muscle: model.muscles[m].name.clone(),
+                    reason: e.to_string(),
+                })?;
+        data.fibre_lengths[m] = equilibrium.fibre_length;
+    }
+    for (a, actuator) in model.actuators.iter().enumerate() {
+        let state = &mut data.actuators[a];
+        let default = actuator
+            .params
+            .activation
+            .map_or(0.0, |act| act.default_activation);
+        state.control = default;
+        state.activation = default;
+    }
+    Ok(())
+}
