@@ -9,8 +9,10 @@
 //!   I_b its inertia about it in ground), the composite form of Featherstone (2008), *Rigid Body
 //!   Dynamics Algorithms*, §6.1;
 //! - `c = Σ_b J_v,bᵀ m_b (a_b − g) + J_ω,bᵀ (I_b α_b + ω_b × I_b ω_b)` with the body accelerations
-//!   `a_b = J̇_v,b q̇ (+ J_v,b q̈)` taken by a central difference of the body velocities along the
-//!   trajectory `q ± ε q̇` (ε = 10⁻⁶ s: truncation O(ε²) ≈ 10⁻¹⁰ relative, round-off ≈ 10⁻¹⁰).
+//!   `a_b = J̇_v,b q̇ (+ J_v,b q̈)` taken by a difference of the body velocities along the trajectory
+//!   `q + ε q̇`: central (ε = 10⁻⁶ s: truncation O(ε²) ≈ 10⁻¹⁰ relative, round-off ≈ 10⁻¹⁰) for the
+//!   inverse dynamics, forward (ε = 10⁻⁷ s: truncation ≈ ε/2·|d²V/dt²| ≈ 10⁻⁶ relative, round-off
+//!   ≈ 10⁻⁹; one forward-kinematics evaluation instead of two) for the simulator's bias forces.
 //!
 //! The same evaluation with `q̈` gives the inverse dynamics ([`crate::inverse_dynamics`]), so forward
 //! simulation and inverse dynamics share one definition of the model's inertia.
@@ -23,7 +25,20 @@ use crate::kinematics::{Kinematics, KinematicsState, SpatialVelocity};
 use crate::model::{BodyIndex, CoordinateIndex, Model};
 
 /// Time step (s) of the central difference along the trajectory that gives the body accelerations.
-const TRAJECTORY_STEP: f64 = 1e-6;
+const CENTRAL_STEP: f64 = 1e-6;
+
+/// Time step (s) of the forward difference along the trajectory (see the module documentation).
+const FORWARD_STEP: f64 = 1e-7;
+
+/// How [`JointSpaceDynamics::inertial_forces`] differentiates the body velocities along the
+/// trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrajectoryDifference {
+    /// Central difference: two extra kinematics evaluations, ≈ 10⁻¹⁰ relative error.
+    Central,
+    /// Forward difference from the given state: one extra evaluation, ≈ 10⁻⁶ relative error.
+    Forward,
+}
 
 /// A body with mass: its index, mass, centre of mass (body frame) and inertia about it (body frame).
 #[derive(Debug, Clone)]
@@ -51,7 +66,8 @@ pub struct DynamicsScratch {
     shifted_velocities: Vec<SpatialVelocity>,
     q_shift: Vec<f64>,
     qdot_shift: Vec<f64>,
-    /// Per massive body: (centre-of-mass velocity, angular velocity) at `q + ε q̇` and `q − ε q̇`.
+    /// Per massive body: (centre-of-mass velocity, angular velocity) at `q + ε q̇` and at `q − ε q̇`
+    /// (central) or `q` (forward).
     forward: Vec<(Vector3<f64>, Vector3<f64>)>,
     backward: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// Centre-of-mass Jacobian columns of one body.
@@ -200,6 +216,7 @@ impl JointSpaceDynamics {
         q: &[f64],
         qdot: &[f64],
         qddot: Option<&[f64]>,
+        difference: TrajectoryDifference,
         state: &KinematicsState,
         velocities: &[SpatialVelocity],
         scratch: &mut DynamicsScratch,
@@ -210,12 +227,24 @@ impl JointSpaceDynamics {
             q.len() == nc && qdot.len() == nc && out.len() == nc,
             "inertial_forces: wrong lengths"
         );
-        for forward in [true, false] {
-            let sign = if forward { 1.0 } else { -1.0 };
+        let (steps, epsilon, divisor): (&[f64], f64, f64) = match difference {
+            TrajectoryDifference::Central => (&[1.0, -1.0], CENTRAL_STEP, 2.0 * CENTRAL_STEP),
+            TrajectoryDifference::Forward => (&[1.0], FORWARD_STEP, FORWARD_STEP),
+        };
+        if difference == TrajectoryDifference::Forward {
+            for (k, body) in self.bodies.iter().enumerate() {
+                let pose = state.pose(body.body);
+                let com = pose.rotation * body.mass_center;
+                let v = &velocities[body.body];
+                scratch.backward[k] = (v.linear + v.angular.cross(&com), v.angular);
+            }
+        }
+        for &sign in steps {
+            let forward = sign > 0.0;
             for c in 0..nc {
-                scratch.q_shift[c] = q[c] + sign * TRAJECTORY_STEP * qdot[c];
+                scratch.q_shift[c] = q[c] + sign * epsilon * qdot[c];
                 scratch.qdot_shift[c] = match qddot {
-                    Some(a) => qdot[c] + sign * TRAJECTORY_STEP * a[c],
+                    Some(a) => qdot[c] + sign * epsilon * a[c],
                     None => qdot[c],
                 };
             }
@@ -242,8 +271,8 @@ impl JointSpaceDynamics {
             let pose = state.pose(body.body);
             let com = pose.rotation * body.mass_center;
             let inertia = pose.rotation * body.inertia * pose.rotation.transpose();
-            let a = (scratch.forward[k].0 - scratch.backward[k].0) / (2.0 * TRAJECTORY_STEP);
-            let alpha = (scratch.forward[k].1 - scratch.backward[k].1) / (2.0 * TRAJECTORY_STEP);
+            let a = (scratch.forward[k].0 - scratch.backward[k].0) / divisor;
+            let alpha = (scratch.forward[k].1 - scratch.backward[k].1) / divisor;
             let w = velocities[body.body].angular;
             let force = body.mass * (a - self.gravity);
             let moment = inertia * alpha + w.cross(&(inertia * w));

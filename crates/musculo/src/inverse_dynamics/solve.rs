@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
-use crate::dynamics::{DynamicsScratch, JointSpaceDynamics};
+use crate::dynamics::{DynamicsScratch, JointSpaceDynamics, TrajectoryDifference};
 use crate::forces::contact::{SphereState, sphere_half_space_force};
 use crate::forces::limit_force::limit_force;
 use crate::kinematics::{Kinematics, KinematicsState, SpatialVelocity};
@@ -101,6 +101,7 @@ impl InverseDynamics {
             q,
             qdot,
             Some(qddot),
+            TrajectoryDifference::Central,
             &self.state,
             &self.velocities,
             &mut self.scratch,

@@ -297,6 +297,9 @@ pub const FIBRE_STEP_TOLERANCE: f64 = 1e-12;
 /// bisects the bracket, so 200 iterations shrink any bracket below f64 resolution).
 pub const FIBRE_STEP_MAX_ITERATIONS: usize = 200;
 
+/// Plain Newton steps [`integrate_fibre_implicit`] tries before its bracketed method.
+const FAST_NEWTON_STEPS: usize = 6;
+
 /// Most upward moves of [`integrate_fibre_implicit`]'s upper bracket end (each doubling the move).
 const BRACKET_GROW_STEPS: usize = 60;
 
@@ -342,6 +345,29 @@ pub fn integrate_fibre_implicit(
     mtu_speed_next: f64,
     h: f64,
 ) -> Result<f64, FibreStepError> {
+    integrate_fibre_implicit_from(
+        muscle,
+        activation_next,
+        fibre_length,
+        mtu_length_next,
+        mtu_speed_next,
+        h,
+        fibre_length,
+    )
+}
+
+/// [`integrate_fibre_implicit`] with Newton started from `guess` (e.g. l + h·v of the last state,
+/// which saves an iteration at simulation substeps); the root is the same (R is monotone where
+/// Newton is accepted), and a non-finite guess or one below lᴹ_min starts from l.
+pub fn integrate_fibre_implicit_from(
+    muscle: &ThelenMuscle,
+    activation_next: f64,
+    fibre_length: f64,
+    mtu_length_next: f64,
+    mtu_speed_next: f64,
+    h: f64,
+    guess: f64,
+) -> Result<f64, FibreStepError> {
     let inputs_finite = activation_next.is_finite()
         && fibre_length.is_finite()
         && mtu_length_next.is_finite()
@@ -367,6 +393,38 @@ pub fn integrate_fibre_implicit(
         (l - l0 - h * v, 1.0 - h * dv)
     };
 
+    // Fast path: plain Newton from the guess while |R| falls and the length stays above lᴹ_min (R
+    // is monotone where R' > 0, so its root is the bracketed method's); converges in 1–3 steps at
+    // simulation substeps. Anything else falls back to the bracketed method below.
+    let start = if guess.is_finite() && guess > lmin {
+        guess
+    } else {
+        l0
+    };
+    let (mut l, mut r, mut dr) = {
+        let (r, dr) = residual(start);
+        (start, r, dr)
+    };
+    if r.abs() <= tol {
+        return Ok(start);
+    }
+    for _ in 0..FAST_NEWTON_STEPS {
+        if !(dr > 0.0) {
+            break;
+        }
+        let next = l - r / dr;
+        if !(next > lmin) {
+            break;
+        }
+        let (r_next, dr_next) = residual(next);
+        if !(r_next.abs() < r.abs()) {
+            break;
+        }
+        (l, r, dr) = (next, r_next, dr_next);
+        if r.abs() <= tol {
+            return Ok(l);
+        }
+    }
     let (r0, dr0) = residual(l0);
     if r0.abs() <= tol {
         return Ok(l0);

@@ -30,7 +30,7 @@ pub use activation::{activation_derivative, activation_step_implicit, clamp_exci
 pub use derived::{ThelenDerived, ThelenMuscle, ThelenParamError};
 pub use equilibrium::{
     EquilibriumError, EquilibriumStatus, FibreEquilibrium, FibreStepError,
-    initial_fibre_equilibrium, integrate_fibre_implicit,
+    initial_fibre_equilibrium, integrate_fibre_implicit, integrate_fibre_implicit_from,
 };
 pub use params::ThelenParams;
 pub use state::{MuscleOutputs, fibre_velocity_and_slope, muscle_outputs};

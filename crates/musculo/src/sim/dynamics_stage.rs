@@ -5,6 +5,7 @@
 
 use super::data::SimData;
 use super::plan::SimPlan;
+use crate::dynamics::TrajectoryDifference;
 use nalgebra::Vector3;
 
 /// Assembles M, c, f and D at the current state.
@@ -24,6 +25,7 @@ pub(super) fn compute(plan: &SimPlan, data: &mut SimData) {
         &data.q,
         &data.qdot,
         None,
+        TrajectoryDifference::Forward,
         &data.kinematics,
         &data.body_velocities,
         &mut js.scratch,

@@ -7,7 +7,7 @@ use super::data::SimData;
 use super::plan::SimPlan;
 use crate::forces::actuator::actuator_activation_step;
 use crate::muscle::{
-    activation_step_implicit, initial_fibre_equilibrium, integrate_fibre_implicit,
+    activation_step_implicit, initial_fibre_equilibrium, integrate_fibre_implicit_from,
 };
 
 /// Advances muscle activation and fibre length by backward Euler, and actuator activation exactly
@@ -18,13 +18,17 @@ pub(super) fn advance_muscle_and_actuator_states(plan: &SimPlan, data: &mut SimD
         data.activations[m] = a_next;
         let geometry = &data.geometry.muscles[m];
         // Only non-finite inputs fail; the state is then already non-finite and is reported.
-        data.fibre_lengths[m] = integrate_fibre_implicit(
+        let fibre_length = data.fibre_lengths[m];
+        // Newton starts from the last state's fibre velocity carried over the step.
+        let guess = fibre_length + h * data.muscles[m].fibre_velocity;
+        data.fibre_lengths[m] = integrate_fibre_implicit_from(
             muscle,
             a_next,
-            data.fibre_lengths[m],
+            fibre_length,
             geometry.length,
             geometry.lengthening_speed,
             h,
+            guess,
         )
         .unwrap_or(f64::NAN);
     }
