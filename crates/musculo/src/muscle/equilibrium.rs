@@ -409,15 +409,19 @@ pub fn integrate_fibre_implicit_from(
         return Ok(start);
     }
     for _ in 0..FAST_NEWTON_STEPS {
-        if !(dr > 0.0) {
+        // (NaN fails every comparison and leaves the fast path)
+        let usable_slope = dr > 0.0;
+        if !usable_slope {
             break;
         }
         let next = l - r / dr;
-        if !(next > lmin) {
+        let above_minimum = next > lmin;
+        if !above_minimum {
             break;
         }
         let (r_next, dr_next) = residual(next);
-        if !(r_next.abs() < r.abs()) {
+        let improved = r_next.abs() < r.abs();
+        if !improved {
             break;
         }
         (l, r, dr) = (next, r_next, dr_next);
