@@ -1,6 +1,8 @@
 //! One 10-ms control step of the thesis model with uniformly random controls in walking contact
 //! (episodes start at frames of the imitation data and restart when the pelvis drops below 0.6 m).
 //! `cargo bench -p musculo --bench sim_step`; `tfa bench` prints the same figure as one number.
+//! Two configurations: the default (tfa joint-space dynamics, 5 × 2-ms substeps) and, for comparison,
+//! the rapier backend at 10 × 1-ms substeps (its accuracy there is 1.4° / 15 %, see `musculo::sim`).
 
 use std::path::Path;
 use std::sync::Arc;
@@ -8,7 +10,7 @@ use std::sync::Arc;
 use criterion::{Criterion, criterion_group, criterion_main};
 use musculo::Model;
 use musculo::motion::Motion;
-use musculo::sim::{InitialState, Sim, SimConfig, StepStatus};
+use musculo::sim::{DynamicsBackend, InitialState, Sim, SimConfig, StepStatus};
 
 /// SplitMix64 (explicit, seeded; no RNG crate needed).
 struct SplitMix(u64);
@@ -24,6 +26,19 @@ impl SplitMix {
 }
 
 fn sim_step(c: &mut Criterion) {
+    bench_config(c, "sim_step_10ms_random_controls", SimConfig::default());
+    bench_config(
+        c,
+        "sim_step_10ms_random_controls_rapier_10_substeps",
+        SimConfig {
+            dynamics: DynamicsBackend::Rapier,
+            substeps: 10,
+            ..SimConfig::default()
+        },
+    );
+}
+
+fn bench_config(c: &mut Criterion, name: &str, config: SimConfig) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let model =
         Arc::new(Model::load(root.join("models/tfa_amputee")).expect("committed model loads"));
@@ -41,7 +56,7 @@ fn sim_step(c: &mut Criterion) {
                 .map(|a| (a.params.min_control, a.params.max_control)),
         )
         .collect();
-    let mut sim = Sim::new(model.clone(), SimConfig::default()).expect("simulator builds");
+    let mut sim = Sim::new(model.clone(), config).expect("simulator builds");
     let mut rng = SplitMix(1);
     let reset = |sim: &mut Sim, rng: &mut SplitMix| {
         let frame = (rng.next_f64() * motion.n_frames() as f64) as usize % motion.n_frames();
@@ -53,7 +68,7 @@ fn sim_step(c: &mut Criterion) {
     };
     reset(&mut sim, &mut rng);
     let mut controls = vec![0.0; ranges.len()];
-    c.bench_function("sim_step_10ms_random_controls", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             for (u, &(lo, hi)) in controls.iter_mut().zip(&ranges) {
                 *u = lo + (hi - lo) * rng.next_f64();
