@@ -14,7 +14,8 @@
 //! μ = 2 μ₁ μ₂/(μ₁ + μ₂) (0 if both are 0). For two equal surfaces k = ½ E^(2/3), c = c₁, μ = μ₁.
 //!
 //! **Normal force.** Penetration δ = R − (x_c − p)·n (sphere radius R, centre x_c, plane point p,
-//! outward unit normal n). For δ > 0, with the effective radius R (a plane has infinite radius):
+//! outward unit normal n; computed by parry3d's half-space contact query, [`penetration_depth`]).
+//! For δ > 0, with the effective radius R (a plane has infinite radius):
 //! f_H = (4/3) k δ √(R k δ), and f = f_H (1 + 1.5 c δ̇), where δ̇ = −v_P·n is the penetration rate
 //! of the sphere's material point at the contact point P. If f ≤ 0 (fast separation) there is no
 //! force at all.
@@ -220,6 +221,25 @@ fn axpy(a: f64, x: [f64; 3], y: [f64; 3]) -> [f64; 3] {
     [a * x[0] + y[0], a * x[1] + y[1], a * x[2] + y[2]]
 }
 
+/// How deep `sphere` reaches into `plane` (m; negative when apart), by parry3d's half-space ×
+/// support-map contact query (the ball's deepest point toward the plane): r − (c − p)·n. NaN for a
+/// non-finite state.
+pub fn penetration_depth(sphere: &SphereState, plane: &HalfSpace) -> f64 {
+    use parry3d_f64::math::{Pose, Vector};
+    use parry3d_f64::query::details::contact_halfspace_support_map;
+    use parry3d_f64::shape::{Ball, HalfSpace as ParryHalfSpace};
+    let [nx, ny, nz] = plane.normal;
+    let offset = axpy(-1.0, plane.point, sphere.centre);
+    let ball_in_plane = Pose::from_translation(Vector::new(offset[0], offset[1], offset[2]));
+    contact_halfspace_support_map(
+        &ball_in_plane,
+        &ParryHalfSpace::new(Vector::new(nx, ny, nz)),
+        &Ball::new(sphere.radius),
+        f64::INFINITY,
+    )
+    .map_or(f64::NAN, |contact| -contact.dist)
+}
+
 /// Hunt–Crossley force of `plane` on `sphere` (see the module doc for every formula).
 /// `plane.normal` must be a unit vector. Pure; finite for finite inputs.
 pub fn sphere_half_space_force(
@@ -228,8 +248,7 @@ pub fn sphere_half_space_force(
     plane: &HalfSpace,
 ) -> ContactForce {
     let n = plane.normal;
-    let height = dot(axpy(-1.0, plane.point, sphere.centre), n);
-    let depth = sphere.radius - height;
+    let depth = penetration_depth(sphere, plane);
     let none = ContactForce {
         point: sphere.centre,
         penetration: depth,
