@@ -24,7 +24,10 @@
 
 use super::data::SimData;
 use super::plan::SimPlan;
-use super::state_stage::{advance_muscle_and_actuator_states, set_default_activations};
+use super::state_stage::{
+    advance_muscle_and_actuator_states, restore_states, set_default_activations,
+    set_initial_coordinates,
+};
 use super::{
     InitialState, SimError, SimSnapshot, contact_stage, dynamics_stage, force_stage,
     kinematics_stage,
@@ -131,15 +134,7 @@ pub(super) fn reset(
     data: &mut SimData,
     init: &InitialState,
 ) -> Result<(), SimError> {
-    data.time = 0.0;
-    data.q.copy_from_slice(&init.coordinates);
-    data.qdot.copy_from_slice(&init.speeds);
-    for (c, coordinate) in plan.model.coordinates.iter().enumerate() {
-        if coordinate.locked {
-            data.q[c] = coordinate.default_value;
-            data.qdot[c] = 0.0;
-        }
-    }
+    set_initial_coordinates(plan, data, init);
     data.qddot.fill(0.0);
     kinematics_stage::update_from_coordinates(plan, data);
     set_default_activations(plan, data)?;
@@ -169,17 +164,6 @@ pub(super) fn restore(plan: &SimPlan, data: &mut SimData, snapshot: &SimSnapshot
     data.qdot.copy_from_slice(&snapshot.speeds);
     data.qddot.copy_from_slice(&snapshot.qddot);
     data.qdot_half.copy_from_slice(&snapshot.qdot_half);
-    data.excitations.copy_from_slice(&snapshot.excitations);
-    data.activations.copy_from_slice(&snapshot.activations);
-    data.fibre_lengths.copy_from_slice(&snapshot.fibre_lengths);
-    for ((state, &u), &a) in data
-        .actuators
-        .iter_mut()
-        .zip(&snapshot.actuator_controls)
-        .zip(&snapshot.actuator_activations)
-    {
-        state.control = u;
-        state.activation = a;
-    }
+    restore_states(data, snapshot);
     report(plan, data);
 }

@@ -8,7 +8,10 @@ use rapier3d_f64::prelude::{Pose, Vector};
 
 use super::data::SimData;
 use super::plan::SimPlan;
-use super::state_stage::{advance_muscle_and_actuator_states, set_default_activations};
+use super::state_stage::{
+    advance_muscle_and_actuator_states, restore_states, set_default_activations,
+    set_initial_coordinates,
+};
 use super::{InitialState, SimError, SimSnapshot, contact_stage, force_stage, kinematics_stage};
 use crate::forces::actuator::{actuator_force, actuator_mean_activation};
 use crate::multibody::{CoordinateDof, MultibodyWorld};
@@ -94,15 +97,7 @@ pub(super) fn reset(
     data: &mut SimData,
     init: &InitialState,
 ) -> Result<(), SimError> {
-    data.time = 0.0;
-    data.q.copy_from_slice(&init.coordinates);
-    data.qdot.copy_from_slice(&init.speeds);
-    for (c, dof) in plan.rapier().layout.coordinates.iter().enumerate() {
-        if let CoordinateDof::Locked(value) = *dof {
-            data.q[c] = value;
-            data.qdot[c] = 0.0;
-        }
-    }
+    set_initial_coordinates(plan, data, init);
     // Coupled offsets must match the initial coordinates before rapier's links are placed.
     apply_forces(plan, world, data);
     world.set_state(&plan.rapier().layout, &data.q, &data.qdot);
@@ -153,18 +148,7 @@ pub(super) fn restore(
 ) {
     let h = plan.substep();
     data.time = snapshot.time;
-    data.excitations.copy_from_slice(&snapshot.excitations);
-    data.activations.copy_from_slice(&snapshot.activations);
-    data.fibre_lengths.copy_from_slice(&snapshot.fibre_lengths);
-    for ((state, &u), &a) in data
-        .actuators
-        .iter_mut()
-        .zip(&snapshot.actuator_controls)
-        .zip(&snapshot.actuator_activations)
-    {
-        state.control = u;
-        state.activation = a;
-    }
+    restore_states(data, snapshot);
     world.read_state(&plan.rapier().layout, &mut data.q, &mut data.qdot_half);
     data.qdot_half.copy_from_slice(&snapshot.qdot_half);
     data.qddot.copy_from_slice(&snapshot.qddot);

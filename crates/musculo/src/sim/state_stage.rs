@@ -1,10 +1,11 @@
 //! Stage 3b — the muscle and actuator states: advanced over a substep to the configuration just
 //! reached (activation and fibre length by backward Euler solved to convergence, actuator activation
-//! exactly), and set to their defaults with fibres at equilibrium on reset.
+//! exactly), set to their defaults with fibres at equilibrium on reset, and restored from snapshots;
+//! also the initial coordinates of a reset.
 
-use super::SimError;
 use super::data::SimData;
 use super::plan::SimPlan;
+use super::{InitialState, SimError, SimSnapshot};
 use crate::forces::actuator::actuator_activation_step;
 use crate::muscle::{
     activation_step_implicit, initial_fibre_equilibrium, integrate_fibre_implicit_from,
@@ -73,4 +74,33 @@ pub(super) fn set_default_activations(plan: &SimPlan, data: &mut SimData) -> Res
         state.activation = default;
     }
     Ok(())
+}
+
+/// The muscle and actuator states of `snapshot`.
+pub(super) fn restore_states(data: &mut SimData, snapshot: &SimSnapshot) {
+    data.excitations.copy_from_slice(&snapshot.excitations);
+    data.activations.copy_from_slice(&snapshot.activations);
+    data.fibre_lengths.copy_from_slice(&snapshot.fibre_lengths);
+    for ((state, &u), &a) in data
+        .actuators
+        .iter_mut()
+        .zip(&snapshot.actuator_controls)
+        .zip(&snapshot.actuator_activations)
+    {
+        state.control = u;
+        state.activation = a;
+    }
+}
+
+/// Time 0 and the coordinates and speeds of `init`, locked coordinates at their values with zero speed.
+pub(super) fn set_initial_coordinates(plan: &SimPlan, data: &mut SimData, init: &InitialState) {
+    data.time = 0.0;
+    data.q.copy_from_slice(&init.coordinates);
+    data.qdot.copy_from_slice(&init.speeds);
+    for (c, coordinate) in plan.model.coordinates.iter().enumerate() {
+        if coordinate.locked {
+            data.q[c] = coordinate.default_value;
+            data.qdot[c] = 0.0;
+        }
+    }
 }
