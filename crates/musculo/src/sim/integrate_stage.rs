@@ -37,7 +37,8 @@ use crate::dynamics::dense::{cholesky_in_place, cholesky_solve_in_place};
 /// Local error measure (rad) a piece of a substep may reach in a coordinate moving into a stiff limit
 /// (see [`pieces`]). Chosen on the OpenSim fixtures (`tests/sim_opensim.rs`) at the default 2-ms
 /// substeps: 10⁻³ → 0.27° airborne / 1.1 % left impulse, 3·10⁻³ → 0.27° / 1.9 %, 10⁻² → 0.36° / 3.3 %,
-/// no splitting → 2.3° / 2.8 %; `tfa bench` (random controls) 6 500, 7 900, 9 900 and 11 800 steps/s.
+/// no splitting → 2.3° / 2.8 %; `tfa bench` (random controls) 6 500, 7 900, 9 900 and 11 800 steps/s
+/// (measured before the fibre-step and bias speed-ups; 3·10⁻³ is ≈ 9 000 now).
 const LIMIT_IMPACT_TOLERANCE: f64 = 3e-3;
 
 /// Most pieces a substep is split into.

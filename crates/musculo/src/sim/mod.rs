@@ -30,9 +30,9 @@
 //!
 //! | backend, substeps | airborne worst RMS | contact impulse R / L | pelvis height RMS | `tfa bench` |
 //! |---|---|---|---|---|
-//! | tfa, 5 × 2 ms (default) | 0.27° (knee_angle_l) | 0.11 % / 1.9 % | 0.56 mm | ≈ 7 000–7 900 steps/s |
-//! | tfa, 10 × 1 ms | 0.28° | 0.08 % / 1.2 % | 0.29 mm | ≈ 4 500 |
-//! | rapier, 10 × 1 ms | 1.43° | 15.3 % / 12.9 % | 9.7 mm | ≈ 3 050 |
+//! | tfa, 5 × 2 ms (default) | 0.27° (knee_angle_l) | 0.11 % / 1.9 % | 0.56 mm | ≈ 9 000 steps/s |
+//! | tfa, 10 × 1 ms | 0.28° | 0.08 % / 1.2 % | 0.29 mm | ≈ 7 000 |
+//! | rapier, 10 × 1 ms | 1.43° | 15.3 % / 12.9 % | 9.7 mm | ≈ 3 150 |
 //! | rapier, 40 × 0.25 ms | 0.32° | 2.2 % / 1.0 % | 0.14 mm | ≈ 800 |
 //!
 //! The tfa integrator is second order; a substep in which a prosthesis joint moves fast into its stiff
