@@ -4,7 +4,7 @@
 Run from anywhere (paths are resolved against the repository root):
 
     python3 tools/opensim_static_opt.py                       # ~5 min: the committed fixture
-    python3 tools/opensim_static_opt.py --reserve-optimal-force 1   # with reserves (> 25 min)
+    python3 tools/opensim_static_opt.py --reserve-optimal-force 1   # with reserves (66 min)
 
 What it does, exactly (mirrored by ``musculo::static_opt``):
 
@@ -18,8 +18,9 @@ What it does, exactly (mirrored by ``musculo::static_opt``):
   the frames (muscles at activation 1 and still short of the hip / ankle torques); OpenSim's
   IPOPT fails there (its output for those frames is its last iterate) and tfa with
   ``reserve_optimal_force = 0`` reports them infeasible, so the tests compare the frames tfa
-  solves. With reserves OpenSim 4.6 needed more than 25 min (IPOPT's limited-memory Hessian
-  converges slowly on the reserve-dominated frames) and that run was not completed.
+  solves. With reserves (``--reserve-optimal-force 1``, tfa's default) OpenSim 4.6 needs 66 min
+  (IPOPT's limited-memory Hessian converges slowly on the reserve-dominated frames); that fixture
+  goes to ``tests/fixtures/static_opt/reserves_<F>/`` and is compared over every frame.
   Nothing else is added: the model's HuntCrossleyForces and CoordinateLimitForces stay in the
   force set and are evaluated on the prescribed kinematics, as AnalyzeTool always does.
 * Motion: every coordinate column of ``data/175-FIX.csv`` (radians / metres) written as a
@@ -117,6 +118,8 @@ def main() -> int:
     model.finalizeConnections()
 
     out_dir = REPO_ROOT / OUT_DIR
+    if reserve_optimal_force > 0.0:
+        out_dir = out_dir / f"reserves_{reserve_optimal_force:g}"
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     with tempfile.TemporaryDirectory() as tmp:

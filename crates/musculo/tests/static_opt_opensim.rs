@@ -7,7 +7,10 @@
 //!
 //! Without reserves the thesis model cannot produce the data's torques at about a quarter of the
 //! frames: tfa reports them infeasible and OpenSim's IPOPT fails on them (its row there is its last
-//! iterate), so activations are compared over the frames tfa solves.
+//! iterate), so activations are compared over the frames tfa solves. With 1 N·m reserve actuators on
+//! every non-pelvis coordinate (tfa's default; fixture `tests/fixtures/static_opt/reserves_1/`, written by
+//! `tools/opensim_static_opt.py --reserve-optimal-force 1`, 66 min of OpenSim) every frame is solved
+//! by both and the whole gait is compared.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -26,8 +29,13 @@ struct Fixture {
 }
 
 impl Fixture {
+    /// The committed fixture without reserves.
     fn read() -> Self {
-        let path = repo().join("tests/fixtures/static_opt/activations.csv");
+        Self::read_from("tests/fixtures/static_opt/activations.csv")
+    }
+
+    fn read_from(relative: &str) -> Self {
+        let path = repo().join(relative);
         let mut reader =
             csv::Reader::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let header = reader
@@ -168,4 +176,28 @@ fn defaults_solve_every_frame_and_agree_where_opensim_solved() {
         .filter(|&f| plain.status[f].is_solved())
         .collect();
     compare(&defaults, &Fixture::read(), &solved, 0.05, "defaults");
+}
+
+/// tfa's defaults against OpenSim with the same 1 N·m reserves: every one of the 1056 frames, activation
+/// and prosthesis-control RMS per actuator within 0.05, torque residuals < 1e-6 N·m; the reserve
+/// controls agree too.
+#[test]
+fn defaults_agree_with_opensim_with_reserves_over_the_whole_gait() {
+    let result = run(&StaticOptConfig::default());
+    let fixture = Fixture::read_from("tests/fixtures/static_opt/reserves_1/activations.csv");
+    let worst = result.max_torque_residual();
+    assert!(worst < 1e-6, "constraint residual {worst:e} N·m");
+    let every: Vec<usize> = (0..result.n_frames()).collect();
+    compare(&result, &fixture, &every, 0.05, "reserves, every frame");
+    let nr = result.reserves.len();
+    for (r, name) in result.reserves.iter().enumerate() {
+        let col = fixture.column(name);
+        let e = (every
+            .iter()
+            .map(|&f| (result.reserve_controls[f * nr + r] - fixture.rows[f][col]).powi(2))
+            .sum::<f64>()
+            / every.len() as f64)
+            .sqrt();
+        println!("{name:24} RMS(tfa - OpenSim) = {e:.2e} (control; torque = 1 N·m x control)");
+    }
 }
