@@ -107,6 +107,24 @@ fn compare(
     }
 }
 
+/// RMS over `frames` of tfa's control `r` of `n` per frame (frame-major `controls`) − the fixture's
+/// column `name`.
+fn control_rms(
+    controls: &[f64],
+    n: usize,
+    r: usize,
+    name: &str,
+    fixture: &Fixture,
+    frames: &[usize],
+) -> f64 {
+    let col = fixture.column(name);
+    let sum: f64 = frames
+        .iter()
+        .map(|&f| (controls[f * n + r] - fixture.rows[f][col]).powi(2))
+        .sum();
+    (sum / frames.len() as f64).sqrt()
+}
+
 /// The OpenSim setting exactly (no reserves): every frame tfa solves meets the torque equalities to
 /// < 1e-6 N·m and its activations agree with OpenSim's within 0.05 RMS per muscle (measured: < 1e-4
 /// except iliopsoas_l, 2.4e-3); the pelvis residual controls agree too.
@@ -137,15 +155,15 @@ fn activations_agree_with_opensim_on_every_feasible_frame() {
     println!("max |torque residual| over feasible frames = {worst:.3e} N·m");
     assert!(worst < 1e-6, "constraint residual {worst:e} N·m");
     compare(&result, &fixture, &solved, 0.05, "no reserves");
-    let nr = result.residuals.len();
     for (r, name) in result.residuals.iter().enumerate() {
-        let col = fixture.column(name);
-        let e = (solved
-            .iter()
-            .map(|&f| (result.residual_controls[f * nr + r] - fixture.rows[f][col]).powi(2))
-            .sum::<f64>()
-            / solved.len() as f64)
-            .sqrt();
+        let e = control_rms(
+            &result.residual_controls,
+            result.residuals.len(),
+            r,
+            name,
+            &fixture,
+            &solved,
+        );
         println!("{name:24} RMS(tfa - OpenSim) = {e:.2e} (control; force = 1000 x control)");
         assert!(e < 1e-3, "{name}: residual control RMS difference {e:.2e}");
     }
@@ -179,8 +197,11 @@ fn defaults_solve_every_frame_and_agree_where_opensim_solved() {
 }
 
 /// tfa's defaults against OpenSim with the same 1 N·m reserves: every one of the 1056 frames, activation
-/// and prosthesis-control RMS per actuator within 0.05, torque residuals < 1e-6 N·m; the reserve
-/// controls agree too.
+/// and prosthesis-control RMS per actuator within 0.05, torque residuals < 1e-6 N·m. The reserve
+/// controls are printed, not asserted: where the muscles saturate the reserves take the generalized
+/// forces the muscles cannot give, so they follow the two inverse dynamics' differences, which peak at
+/// contact transients (t = 1.21 s: tfa's hip_flexion_l reserve 335 N·m, OpenSim's 153 N·m); the median
+/// frame's objective agrees to 5e-8 relative.
 #[test]
 fn defaults_agree_with_opensim_with_reserves_over_the_whole_gait() {
     let result = run(&StaticOptConfig::default());
@@ -189,15 +210,15 @@ fn defaults_agree_with_opensim_with_reserves_over_the_whole_gait() {
     assert!(worst < 1e-6, "constraint residual {worst:e} N·m");
     let every: Vec<usize> = (0..result.n_frames()).collect();
     compare(&result, &fixture, &every, 0.05, "reserves, every frame");
-    let nr = result.reserves.len();
     for (r, name) in result.reserves.iter().enumerate() {
-        let col = fixture.column(name);
-        let e = (every
-            .iter()
-            .map(|&f| (result.reserve_controls[f * nr + r] - fixture.rows[f][col]).powi(2))
-            .sum::<f64>()
-            / every.len() as f64)
-            .sqrt();
+        let e = control_rms(
+            &result.reserve_controls,
+            result.reserves.len(),
+            r,
+            name,
+            &fixture,
+            &every,
+        );
         println!("{name:24} RMS(tfa - OpenSim) = {e:.2e} (control; torque = 1 N·m x control)");
     }
 }
