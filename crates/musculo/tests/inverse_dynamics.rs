@@ -6,8 +6,11 @@
 // Frame indices address several parallel arrays (fixture rows, tfa frames, times).
 #![allow(clippy::needless_range_loop)]
 
-use std::path::{Path, PathBuf};
+mod common;
+
 use std::sync::Arc;
+
+use common::{Table, repo};
 
 use musculo::Model;
 use musculo::inverse_dynamics::{
@@ -17,10 +20,6 @@ use musculo::kinematics::Kinematics;
 use musculo::motion::Motion;
 use musculo::static_opt::{StaticOptConfig, static_optimization};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn model() -> Arc<Model> {
     Arc::new(Model::load(repo().join("models/tfa_amputee")).expect("model"))
@@ -32,27 +31,10 @@ fn motion(model: &Model) -> Motion {
     m
 }
 
-/// (header, rows) of a fixture CSV.
+/// (header, rows) of a `tests/fixtures/static_opt/` CSV.
 fn read_fixture(name: &str) -> (Vec<String>, Vec<Vec<f64>>) {
-    let path = repo().join("tests/fixtures/static_opt").join(name);
-    let mut reader =
-        csv::Reader::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let header = reader
-        .headers()
-        .unwrap()
-        .iter()
-        .map(str::to_string)
-        .collect();
-    let rows = reader
-        .records()
-        .map(|r| {
-            r.unwrap()
-                .iter()
-                .map(|v| v.parse::<f64>().unwrap())
-                .collect()
-        })
-        .collect();
-    (header, rows)
+    let table = Table::read(&format!("tests/fixtures/static_opt/{name}"));
+    (table.header, table.rows)
 }
 
 /// Every unlocked coordinate's generalized force against OpenSim's InverseDynamicsTool (muscles

@@ -12,52 +12,21 @@
 //! `tools/opensim_static_opt.py --reserve-optimal-force 1`, 66 min of OpenSim) every frame is solved
 //! by both and the whole gait is compared.
 
-use std::path::{Path, PathBuf};
+mod common;
+
 use std::sync::Arc;
+
+use common::{Table, repo};
 
 use musculo::Model;
 use musculo::motion::Motion;
 use musculo::static_opt::{StaticOptConfig, StaticOptResult, static_optimization};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+/// OpenSim's SO without reserves.
+const NO_RESERVES: &str = "tests/fixtures/static_opt/activations.csv";
 
-struct Fixture {
-    header: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Fixture {
-    /// The committed fixture without reserves.
-    fn read() -> Self {
-        Self::read_from("tests/fixtures/static_opt/activations.csv")
-    }
-
-    fn read_from(relative: &str) -> Self {
-        let path = repo().join(relative);
-        let mut reader =
-            csv::Reader::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let header = reader
-            .headers()
-            .unwrap()
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let rows = reader
-            .records()
-            .map(|r| r.unwrap().iter().map(|v| v.parse().unwrap()).collect())
-            .collect();
-        Fixture { header, rows }
-    }
-
-    fn column(&self, name: &str) -> usize {
-        self.header
-            .iter()
-            .position(|h| h == name)
-            .unwrap_or_else(|| panic!("fixture has no column {name}"))
-    }
-}
+/// OpenSim's SO with 1 N·m reserves.
+const RESERVES_1: &str = "tests/fixtures/static_opt/reserves_1/activations.csv";
 
 fn run(config: &StaticOptConfig) -> StaticOptResult {
     let model = Arc::new(Model::load(repo().join("models/tfa_amputee")).expect("model"));
@@ -69,7 +38,7 @@ fn run(config: &StaticOptConfig) -> StaticOptResult {
 /// Per muscle and actuator: RMS over `frames` of tfa − OpenSim; asserts < `tolerance`.
 fn compare(
     result: &StaticOptResult,
-    fixture: &Fixture,
+    fixture: &Table,
     frames: &[usize],
     tolerance: f64,
     label: &str,
@@ -114,7 +83,7 @@ fn control_rms(
     n: usize,
     r: usize,
     name: &str,
-    fixture: &Fixture,
+    fixture: &Table,
     frames: &[usize],
 ) -> f64 {
     let col = fixture.column(name);
@@ -134,7 +103,7 @@ fn activations_agree_with_opensim_on_every_feasible_frame() {
         reserve_optimal_force: 0.0,
         ..StaticOptConfig::default()
     });
-    let fixture = Fixture::read();
+    let fixture = Table::read(NO_RESERVES);
     let solved: Vec<usize> = (0..result.n_frames())
         .filter(|&f| result.status[f].is_solved())
         .collect();
@@ -193,7 +162,13 @@ fn defaults_solve_every_frame_and_agree_where_opensim_solved() {
     let solved: Vec<usize> = (0..plain.n_frames())
         .filter(|&f| plain.status[f].is_solved())
         .collect();
-    compare(&defaults, &Fixture::read(), &solved, 0.05, "defaults");
+    compare(
+        &defaults,
+        &Table::read(NO_RESERVES),
+        &solved,
+        0.05,
+        "defaults",
+    );
 }
 
 /// tfa's defaults against OpenSim with the same 1 N·m reserves: every one of the 1056 frames, activation
@@ -205,7 +180,7 @@ fn defaults_solve_every_frame_and_agree_where_opensim_solved() {
 #[test]
 fn defaults_agree_with_opensim_with_reserves_over_the_whole_gait() {
     let result = run(&StaticOptConfig::default());
-    let fixture = Fixture::read_from("tests/fixtures/static_opt/reserves_1/activations.csv");
+    let fixture = Table::read(RESERVES_1);
     let worst = result.max_torque_residual();
     assert!(worst < 1e-6, "constraint residual {worst:e} N·m");
     let every: Vec<usize> = (0..result.n_frames()).collect();

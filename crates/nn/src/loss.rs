@@ -5,34 +5,37 @@ use crate::Matrix;
 /// Mean squared error over all elements, `L = (1/n)·Σ (p − t)²`; `grad ← 2(p − t)/n`.
 /// `pred` and `target` must have the same shape (panics otherwise: a programming error).
 pub fn mse(pred: &Matrix, target: &Matrix, grad: &mut Matrix) -> f32 {
-    assert_eq!(
-        (pred.rows(), pred.cols()),
-        (target.rows(), target.cols()),
-        "mse: shapes differ"
-    );
-    grad.resize(pred.rows(), pred.cols());
-    let n = pred.as_slice().len().max(1) as f32;
-    let mut sum = 0.0f64;
-    for ((g, p), t) in grad
-        .as_mut_slice()
-        .iter_mut()
-        .zip(pred.as_slice())
-        .zip(target.as_slice())
-    {
-        let d = p - t;
-        sum += (d * d) as f64;
-        *g = 2.0 * d / n;
-    }
-    (sum / n as f64) as f32
+    elementwise_mean(pred, target, grad, "mse", |d| (d * d, 2.0 * d))
 }
 
 /// Mean absolute error over all elements, `L = (1/n)·Σ |p − t|`; `grad ← sign(p − t)/n`
 /// (subgradient 0 where `p = t`).
 pub fn mae(pred: &Matrix, target: &Matrix, grad: &mut Matrix) -> f32 {
+    elementwise_mean(pred, target, grad, "mae", |d| {
+        let slope = if d > 0.0 {
+            1.0
+        } else if d < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        (d.abs(), slope)
+    })
+}
+
+/// `L = (1/n)·Σ ℓ(p − t)` with `term(d) = (ℓ(d), ℓ'(d))`; `grad ← ℓ'(p − t)/n`. The sum is
+/// accumulated in f64.
+fn elementwise_mean(
+    pred: &Matrix,
+    target: &Matrix,
+    grad: &mut Matrix,
+    name: &str,
+    term: impl Fn(f32) -> (f32, f32),
+) -> f32 {
     assert_eq!(
         (pred.rows(), pred.cols()),
         (target.rows(), target.cols()),
-        "mae: shapes differ"
+        "{name}: shapes differ"
     );
     grad.resize(pred.rows(), pred.cols());
     let n = pred.as_slice().len().max(1) as f32;
@@ -43,15 +46,9 @@ pub fn mae(pred: &Matrix, target: &Matrix, grad: &mut Matrix) -> f32 {
         .zip(pred.as_slice())
         .zip(target.as_slice())
     {
-        let d = p - t;
-        sum += d.abs() as f64;
-        *g = if d > 0.0 {
-            1.0 / n
-        } else if d < 0.0 {
-            -1.0 / n
-        } else {
-            0.0
-        };
+        let (loss, slope) = term(p - t);
+        sum += loss as f64;
+        *g = slope / n;
     }
     (sum / n as f64) as f32
 }

@@ -83,19 +83,7 @@ impl Trainer {
         env: &mut dyn VecEnvironment,
         path: &Path,
     ) -> Result<Self, PpoError> {
-        let a = Archive::load(path)?;
-        let version = a.u64("ppo.version")?;
-        if version != CHECKPOINT_VERSION {
-            return Err(a
-                .error(format!(
-                    "checkpoint version {version}, expected {CHECKPOINT_VERSION}"
-                ))
-                .into());
-        }
-        let stored_text = std::str::from_utf8(a.bytes("ppo.config")?)
-            .map_err(|_| a.error("record 'ppo.config' is not UTF-8".into()))?;
-        let stored: PpoConfig = toml::from_str(stored_text)
-            .map_err(|e| a.error(format!("record 'ppo.config': {}", e.message())))?;
+        let (a, stored) = open_checkpoint(path)?;
         if let Some(field) = differing_field(&stored, &config) {
             return Err(a
                 .error(format!(
@@ -143,4 +131,23 @@ impl Trainer {
         }
         Ok(t)
     }
+}
+
+/// Opens the checkpoint at `path`: checks its version and parses the configuration it was written
+/// with (errors name the file and the record).
+pub(crate) fn open_checkpoint(path: &Path) -> Result<(Archive, PpoConfig), PpoError> {
+    let a = Archive::load(path)?;
+    let version = a.u64("ppo.version")?;
+    if version != CHECKPOINT_VERSION {
+        return Err(a
+            .error(format!(
+                "checkpoint version {version}, expected {CHECKPOINT_VERSION}"
+            ))
+            .into());
+    }
+    let text = std::str::from_utf8(a.bytes("ppo.config")?)
+        .map_err(|_| a.error("record 'ppo.config' is not UTF-8".into()))?;
+    let config: PpoConfig = toml::from_str(text)
+        .map_err(|e| a.error(format!("record 'ppo.config': {}", e.message().trim())))?;
+    Ok((a, config))
 }

@@ -18,7 +18,7 @@ use rand::rngs::StdRng;
 
 use crate::{
     PpoConfig, PpoError,
-    checkpoint::CHECKPOINT_VERSION,
+    checkpoint::open_checkpoint,
     config::PolicyKind,
     env::ActionSpace,
     normalizer::RunningMeanStd,
@@ -53,19 +53,7 @@ impl InferencePolicy {
     /// `action_space`. Errors name the file and what does not fit (version, configuration record,
     /// network output width against the action space and policy kind, normaliser length).
     pub fn load(path: &Path, action_space: ActionSpace) -> Result<Self, PpoError> {
-        let a = Archive::load(path)?;
-        let version = a.u64("ppo.version")?;
-        if version != CHECKPOINT_VERSION {
-            return Err(a
-                .error(format!(
-                    "checkpoint version {version}, expected {CHECKPOINT_VERSION}"
-                ))
-                .into());
-        }
-        let text = std::str::from_utf8(a.bytes("ppo.config")?)
-            .map_err(|_| a.error("record 'ppo.config' is not UTF-8".into()))?;
-        let config: PpoConfig = toml::from_str(text)
-            .map_err(|e| a.error(format!("record 'ppo.config': {}", e.message().trim())))?;
+        let (a, config) = open_checkpoint(path)?;
         let progress = a.u64s("ppo.progress", Some(2))?;
         let net = Mlp::load_from(&a, "policy")?;
         let dim = action_space.dim();
