@@ -40,6 +40,7 @@ fn bench(c: &mut Criterion) {
         "2x256-relu-bn-dropout",
         "3x256-tanh-bn-dropout",
         "2x512-relu-bn",
+        "3x512-relu",
         "3x512-tanh-bn-dropout",
     ] {
         let p = predictor(spec);

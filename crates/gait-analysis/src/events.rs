@@ -125,13 +125,12 @@ pub fn detect_heel_strikes(
     // Merge contacts separated by a short flight (impact bounce).
     let mut merged: Vec<(f64, Option<f64>, bool)> = Vec::new();
     for c in raw {
-        if let Some(last) = merged.last_mut() {
-            if let Some(end) = last.1 {
-                if c.0 - end < thresholds.min_flight_s {
-                    last.1 = c.1;
-                    continue;
-                }
-            }
+        if let Some(last) = merged.last_mut()
+            && let Some(end) = last.1
+            && c.0 - end < thresholds.min_flight_s
+        {
+            last.1 = c.1;
+            continue;
         }
         merged.push(c);
     }

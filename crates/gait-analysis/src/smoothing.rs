@@ -42,7 +42,7 @@ impl TorqueSmoothing {
     pub fn apply(&self, signal: &[f64], dt: f64) -> Result<Vec<f64>> {
         let averaged = moving_average(signal, dt, self.moving_average_s)?;
         // Smallest odd window longer than the order.
-        let min_window = if self.savgol_order % 2 == 0 {
+        let min_window = if self.savgol_order.is_multiple_of(2) {
             self.savgol_order + 1
         } else {
             self.savgol_order + 2
@@ -83,7 +83,7 @@ fn odd_window(window_s: f64, dt: f64, field: &str) -> Result<usize> {
         ));
     }
     let n = ((window_s / dt).round() as usize).max(1);
-    Ok(if n % 2 == 0 { n + 1 } else { n })
+    Ok(if n.is_multiple_of(2) { n + 1 } else { n })
 }
 
 /// Centred moving average over `window_s` seconds of a signal sampled every `dt` seconds.
@@ -117,7 +117,7 @@ pub fn moving_average(signal: &[f64], dt: f64, window_s: f64) -> Result<Vec<f64>
 /// `x0 = 0` gives the classic smoothing coefficients, e.g. 5 points, order 2 or 3:
 /// `[−3, 12, 17, 12, −3] / 35`.
 pub fn savgol_coefficients(window: usize, order: usize, x0: f64) -> Result<Vec<f64>> {
-    if window % 2 == 0 || window <= order {
+    if window.is_multiple_of(2) || window <= order {
         return Err(AnalysisError::input(
             "savitzky_golay window",
             format!("expected an odd window longer than the order {order}, found {window}"),

@@ -99,7 +99,7 @@ fn mcap_and_mot_round_trip() {
             );
             let skeleton = entities[1]["lines"][0]["points"].as_array().unwrap();
             assert!(
-                skeleton.len() >= 20 && skeleton.len() % 2 == 0,
+                skeleton.len() >= 20 && skeleton.len().is_multiple_of(2),
                 "LINE_LIST point pairs"
             );
             // Z-up: the pelvis region is ~0.9 m above the ground in Foxglove's z.

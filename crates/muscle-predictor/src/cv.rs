@@ -2,12 +2,15 @@
 //!
 //! 1. Seeded train/test split of the dataset ([`crate::split::train_test_split`]); the test rows are
 //!    never touched here.
-//! 2. k folds of the training rows; per fold the inputs are standardised with that fold's training
+//! 2. Optionally only the first `max_rows` of the (shuffled) training part are cross-validated: a
+//!    seeded random subset, still disjoint from the test rows, for sweeps the full data would make
+//!    too long (`tfa predict-muscles cv --rows`).
+//! 3. k folds of those rows; per fold the inputs are standardised with that fold's training
 //!    statistics.
-//! 3. Every (architecture, fold) pair is fitted ([`crate::fit::fit`]) in parallel (rayon); each pair's
+//! 4. Every (architecture, fold) pair is fitted ([`crate::fit::fit`]) in parallel (rayon); each pair's
 //!    seed is derived from the base seed, the architecture spec and the fold, so results do not depend
 //!    on the number of threads or the grid order.
-//! 4. When all folds of an architecture are done its [`CvResult`] is written to
+//! 5. When all folds of an architecture are done its [`CvResult`] is written to
 //!    `<out>/results/<arch>.json` (atomically); a rerun skips architectures whose file exists, so an
 //!    interrupted sweep resumes.
 //!
@@ -36,6 +39,9 @@ const CV: u64 = 11;
 pub struct CvSettings {
     /// Rows of the dataset.
     pub rows: usize,
+    /// Training rows cross-validated (all of the training part, or the `max_rows` subset).
+    #[serde(default)]
+    pub cv_rows: usize,
     /// Number of folds.
     pub folds: usize,
     /// Epoch cap.
@@ -114,36 +120,51 @@ pub fn result_path(out: &Path, arch: &Arch) -> PathBuf {
     out.join("results").join(format!("{arch}.json"))
 }
 
-/// Cross-validates `archs` on `data` with at most `max_epochs` per fit, storing results under `out`;
-/// `on_done(result, resumed)` is called as each architecture finishes (or is found finished). Returns
-/// the results ranked by mean MAE (best first).
+/// The rows model selection sees: the training part of the seeded train/test split (the same split
+/// [`crate::train::train_final`] tests on), cut to its first `max_rows` (a seeded random subset, the
+/// part being shuffled).
+pub fn cross_validated_rows(
+    rows: usize,
+    config: &PredictorConfig,
+    max_rows: Option<usize>,
+) -> Vec<usize> {
+    let mut split = train_test_split(
+        rows,
+        config.split.test_fraction,
+        nn::seed::derive(config.seed, &[SPLIT]),
+    );
+    split.train.truncate(max_rows.unwrap_or(usize::MAX));
+    split.train
+}
+
+/// Cross-validates `archs` on `data` with at most `max_epochs` per fit, on at most `max_rows` training
+/// rows (`None`: all), storing results under `out`; `on_done(result, resumed)` is called as each
+/// architecture finishes (or is found finished). Returns the results ranked by mean MAE (best first).
 pub fn cross_validate(
     data: &Dataset,
     config: &PredictorConfig,
     archs: &[Arch],
     max_epochs: usize,
+    max_rows: Option<usize>,
     out: &Path,
     on_done: impl Fn(&CvResult, bool) + Sync,
 ) -> Result<Vec<CvResult>, PredictorError> {
     let k = config.cv.folds;
-    let split = train_test_split(
-        data.len(),
-        config.split.test_fraction,
-        nn::seed::derive(config.seed, &[SPLIT]),
-    );
-    if split.train.len() < 2 * k {
+    let cv_rows = &cross_validated_rows(data.len(), config, max_rows);
+    if cv_rows.len() < 2 * k {
         return Err(PredictorError::Invalid(format!(
-            "{} training rows are too few for {k}-fold cross-validation (collect more with --steps)",
-            split.train.len()
+            "{} training rows are too few for {k}-fold cross-validation (collect more with --steps, or raise --rows)",
+            cv_rows.len()
         )));
     }
-    let folds = k_folds(&split.train, k);
+    let folds = k_folds(cv_rows, k);
     let standardizers: Vec<Standardizer> = folds
         .iter()
         .map(|f| Standardizer::fit(&data.inputs, &f.train))
         .collect();
     let settings = CvSettings {
         rows: data.len(),
+        cv_rows: cv_rows.len(),
         folds: k,
         max_epochs,
         seed: config.seed,
@@ -161,7 +182,7 @@ pub fn cross_validate(
             if r.settings != settings {
                 return Err(PredictorError::file(
                     &path,
-                    "was made with other data or settings (rows, folds, epochs, seed, fit); use another --out",
+                    "was made with other data or settings (rows, CV rows, folds, epochs, seed, fit); use another --out",
                 ));
             }
             on_done(&r, true);

@@ -239,7 +239,7 @@ impl DatasetWriter {
     /// Appends one chunk of row-major rows (`values.len()` a multiple of the column count) and commits
     /// it durably.
     pub fn append_chunk(&mut self, values: &[f32]) -> Result<(), PredictorError> {
-        if values.len() % self.cols != 0 {
+        if !values.len().is_multiple_of(self.cols) {
             return Err(PredictorError::Invalid(format!(
                 "chunk of {} values is not a whole number of {}-value rows",
                 values.len(),

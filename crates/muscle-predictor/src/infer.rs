@@ -13,9 +13,11 @@
 //!   formula) into the dense layer before it: `W' = diag(k)·W`, `b' = k·(b − μ) + β`, `k = γ/√(σ² + ε)`;
 //! - dropout is the identity in eval mode.
 //!
-//! Folding is done in f64; results agree with `Mlp::infer` to f32 rounding (tested), not bit for bit.
-//! On x86-64 CPUs with AVX2 and FMA (detected at run time) the dot products use fused multiply-adds,
-//! so results differ in the last bits between such CPUs and others (each is deterministic).
+//! Folding is done in f64; the hidden → hidden weights are then rounded to bfloat16 (see
+//! [`FoldedMlp`]), so results agree with `Mlp::infer` to that rounding (tested), not bit for bit. The
+//! matrix–vector products run 16-wide on AVX-512F, 8-wide on AVX2 + FMA + F16C (detected at run time)
+//! or portably; all three multiply by the same weights, so they differ only in the last bits of the
+//! summation order (each is deterministic).
 
 use nn::{Layer, Mlp, fast_tanh};
 
@@ -45,20 +47,66 @@ struct Dense {
 struct Dense32 {
     inputs: usize,
     outputs: usize,
+    /// The weights evaluated, row-major: the bfloat16 values widened back to f32, so every code path
+    /// multiplies by the same numbers.
     weight: Vec<f32>,
+    /// The same weights packed for the SIMD kernels.
+    packed: Packing,
     bias: Vec<f32>,
     act: Act,
 }
 
+/// bfloat16 weights two per `u32`, `hi << 16 | lo`, arranged so that shifting or masking a vector
+/// of entries yields the f32 weights of two contiguous ranges.
+#[derive(Debug, Clone, PartialEq)]
+enum Packing {
+    /// Row-major blocks (layers with at least as many inputs as outputs): per row and per block of
+    /// 32 columns `c`, 16 entries `w[c + 16 + j] << 16 | w[c + j]`. Rows are stored in groups of
+    /// [`ROW_GROUP`], their blocks interleaved (group, then block, then row), so a kernel evaluating a
+    /// group reads one sequential stream; rows past the last full group follow one after another.
+    /// Columns past the last full block are not packed (read from `weight`).
+    Rows(Vec<u32>),
+    /// Column-major blocks (layers widening their input, like the first): per input `i` and per
+    /// block of 32 outputs `o`, 16 entries `w[o + 16 + j][i] << 16 | w[o + j][i]`. Outputs past the
+    /// last full block are not packed (read from `weight`).
+    Columns(Vec<u32>),
+}
+
+/// Columns per packed block (see [`Packing`]).
+const PACK: usize = 32;
+/// Rows per interleaved group of a packed layer, evaluated together by the kernels.
+const ROW_GROUP: usize = 4;
+
+/// The instruction set the forward pass was compiled for, detected at run time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Isa {
+    /// Plain Rust (auto-vectorised for the build target).
+    Portable,
+    /// AVX2 + FMA: 8-wide fused multiply-adds.
+    Avx2,
+    /// AVX-512F: 16-wide fused multiply-adds.
+    Avx512,
+}
+
 /// The folded network.
+///
+/// Every weight is stored in bfloat16, with inputs, activations and sums in f32. Why: one
+/// prediction reads every weight once, and the 3×512 network's 2.3 MB of f32 weights do not fit a
+/// core's L2 cache, so the pass ran at L3 bandwidth (81 µs; issue 6 asks ≤ 20 µs). In 16 bits they
+/// take half the bytes and stay cached (the pass is then bound by L2 bandwidth, ≈ 20 µs).
+/// bfloat16 rather than IEEE binary16 because widening it is a shift or a mask (binary16 needs a
+/// conversion instruction, which was the bottleneck: 25 µs), and because it keeps f32's exponent
+/// range, which the folded input standardisation needs. The rounding (relative ≤ 2⁻⁹ per weight)
+/// changes predictions by ≈ 1e-3 of their scale, small against the predictor's own error (test MAE
+/// ≈ 0.02–0.08); `tfa predict-muscles train` reports the test MAE of the served network next to the
+/// f32 one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FoldedMlp {
     layers: Vec<Dense32>,
     max_width: usize,
-    /// The CPU has AVX2 and FMA (detected at run time once, in [`FoldedMlp::new`]).
-    avx2_fma: bool,
+    /// Detected once, in [`FoldedMlp::new`].
+    isa: Isa,
 }
-
 impl FoldedMlp {
     /// Folds `mlp` (expecting standardised inputs) and `standardizer` into dense layers. Fails for
     /// layer orders the fold does not cover (batch norm or an activation not following a dense
@@ -130,21 +178,9 @@ impl FoldedMlp {
             .max()
             .unwrap_or(0);
         Ok(FoldedMlp {
-            layers: dense
-                .into_iter()
-                .map(|d| {
-                    let to32 = |v: Vec<f64>| v.into_iter().map(|x| x as f32).collect();
-                    Dense32 {
-                        inputs: d.inputs,
-                        outputs: d.outputs,
-                        weight: to32(d.weight),
-                        bias: to32(d.bias),
-                        act: d.act,
-                    }
-                })
-                .collect(),
+            layers: dense.iter().map(pack).collect(),
             max_width,
-            avx2_fma: has_avx2_fma(),
+            isa: detect_isa(),
         })
     }
 
@@ -156,22 +192,41 @@ impl FoldedMlp {
     /// `out ← network(input)` using the two scratch buffers `a`, `b` (each at least
     /// [`FoldedMlp::scratch_len`] long); no allocation.
     pub fn forward(&self, input: &[f32], out: &mut [f32], a: &mut [f32], b: &mut [f32]) {
-        #[cfg(target_arch = "x86_64")]
-        if self.avx2_fma {
-            // SAFETY: `avx2_fma` is set only when the running CPU reports AVX2 and FMA.
-            unsafe { self.forward_avx2_fma(input, out, a, b) };
-            return;
+        match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::Avx512` is detected only when the running CPU reports AVX-512F.
+            Isa::Avx512 => unsafe { self.forward_avx512(input, out, a, b) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::Avx2` is detected only when the CPU reports AVX2 and FMA.
+            Isa::Avx2 => unsafe { self.forward_avx2(input, out, a, b) },
+            _ => self.forward_with(input, out, a, b, |d, x, y| dense_rows(d, x, y, dot)),
         }
-        self.forward_with(input, out, a, b, dot);
     }
 
-    /// [`FoldedMlp::forward`] compiled for AVX2 + FMA (8-wide fused multiply-adds).
+    /// [`FoldedMlp::forward`] compiled for AVX2 + FMA.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn forward_avx2_fma(&self, input: &[f32], out: &mut [f32], a: &mut [f32], b: &mut [f32]) {
-        self.forward_with(input, out, a, b, dot_fma);
+    fn forward_avx2(&self, input: &[f32], out: &mut [f32], a: &mut [f32], b: &mut [f32]) {
+        self.forward_with(input, out, a, b, |d, x, y| match &d.packed {
+            // SAFETY: this function runs only where AVX2 and FMA are present.
+            Packing::Rows(p) => unsafe { simd::dense_packed_avx2(p, d, x, y) },
+            // Column-packed layers are the small first ones; AVX2 evaluates them by rows.
+            Packing::Columns(_) => dense_rows(d, x, y, dot_fma),
+        });
     }
 
+    /// [`FoldedMlp::forward`] compiled for AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn forward_avx512(&self, input: &[f32], out: &mut [f32], a: &mut [f32], b: &mut [f32]) {
+        self.forward_with(input, out, a, b, |d, x, y| match &d.packed {
+            // SAFETY (both): this function runs only where AVX-512F is present.
+            Packing::Rows(p) => unsafe { simd::dense_packed_avx512(p, d, x, y) },
+            Packing::Columns(p) => unsafe { simd::dense_packed_columns_avx512(p, d, x, y) },
+        });
+    }
+
+    /// The layer loop; `dense(layer, x, y)` writes `y ← W·x + b` (before the activation).
     #[inline(always)]
     fn forward_with(
         &self,
@@ -179,23 +234,17 @@ impl FoldedMlp {
         out: &mut [f32],
         a: &mut [f32],
         b: &mut [f32],
-        dot: impl Fn(&[f32], &[f32]) -> f32,
+        dense: impl Fn(&Dense32, &[f32], &mut [f32]),
     ) {
         let (mut cur, mut next) = (a, b);
         cur[..input.len()].copy_from_slice(input);
         for d in &self.layers {
-            let x = &cur[..d.inputs];
-            for ((y, row), &bias) in next[..d.outputs]
-                .iter_mut()
-                .zip(d.weight.chunks_exact(d.inputs))
-                .zip(&d.bias)
-            {
-                let z = bias + dot(row, x);
-                *y = match d.act {
-                    Act::None => z,
-                    Act::Relu => z.max(0.0),
-                    Act::Tanh => fast_tanh(z),
-                };
+            let y = &mut next[..d.outputs];
+            dense(d, &cur[..d.inputs], y);
+            match d.act {
+                Act::None => {}
+                Act::Relu => y.iter_mut().for_each(|v| *v = v.max(0.0)),
+                Act::Tanh => y.iter_mut().for_each(|v| *v = fast_tanh(*v)),
             }
             std::mem::swap(&mut cur, &mut next);
         }
@@ -203,15 +252,331 @@ impl FoldedMlp {
     }
 }
 
-/// Whether the CPU has AVX2 and FMA.
-fn has_avx2_fma() -> bool {
+/// `y ← W·x + b` with one dot product per row (on the f32 weights).
+#[inline(always)]
+fn dense_rows(d: &Dense32, x: &[f32], y: &mut [f32], dot: impl Fn(&[f32], &[f32]) -> f32) {
+    for ((y, row), &bias) in y
+        .iter_mut()
+        .zip(d.weight.chunks_exact(d.inputs))
+        .zip(&d.bias)
+    {
+        *y = bias + dot(row, x);
+    }
+}
+
+/// Rounds a folded layer's weights to bfloat16 and packs them (see [`Packing`]).
+fn pack(d: &Dense) -> Dense32 {
+    let (n, m) = (d.inputs, d.outputs);
+    let bf16 = |w: f64| u32::from(half::bf16::from_f64(w).to_bits());
+    let w = |row: usize, col: usize| bf16(d.weight[row * n + col]);
+    let mut packed = Vec::with_capacity(n * m / 2);
+    let packing = if n < m {
+        for i in 0..n {
+            for o in (0..m / PACK * PACK).step_by(PACK) {
+                packed.extend((0..PACK / 2).map(|j| w(o + PACK / 2 + j, i) << 16 | w(o + j, i)));
+            }
+        }
+        Packing::Columns(packed)
+    } else {
+        let mut push_block = |row: usize, c: usize| {
+            packed.extend((0..PACK / 2).map(|j| w(row, c + PACK / 2 + j) << 16 | w(row, c + j)));
+        };
+        let (grouped, blocks) = (m / ROW_GROUP * ROW_GROUP, n / PACK);
+        for g in (0..grouped).step_by(ROW_GROUP) {
+            for c in (0..blocks * PACK).step_by(PACK) {
+                (g..g + ROW_GROUP).for_each(|row| push_block(row, c));
+            }
+        }
+        for row in grouped..m {
+            for c in (0..blocks * PACK).step_by(PACK) {
+                push_block(row, c);
+            }
+        }
+        Packing::Rows(packed)
+    };
+    Dense32 {
+        inputs: n,
+        outputs: m,
+        weight: d
+            .weight
+            .iter()
+            .map(|&v| f32::from_bits(bf16(v) << 16))
+            .collect(),
+        packed: packing,
+        bias: d.bias.iter().map(|&b| b as f32).collect(),
+        act: d.act,
+    }
+}
+
+/// The instruction set of this CPU.
+fn detect_isa() -> Isa {
     #[cfg(target_arch = "x86_64")]
     {
-        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+        let avx2_fma =
+            std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma");
+        if avx2_fma && std::is_x86_feature_detected!("avx512f") {
+            return Isa::Avx512;
+        }
+        if avx2_fma {
+            return Isa::Avx2;
+        }
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
+    Isa::Portable
+}
+
+/// Packed bfloat16 matrix–vector kernels (and the AVX-512 f32 one). A group of [`ROW_GROUP`] rows
+/// at a time: independent accumulator chains hide the fused multiply-add latency and share each
+/// load of `x`; the columns past the last full block come from the f32 copy of the same weights.
+#[cfg(target_arch = "x86_64")]
+mod simd {
+    use super::{Dense32, PACK, ROW_GROUP};
+    use std::arch::x86_64::*;
+
+    /// `u32` entries of a packed block.
+    const ENTRIES: usize = PACK / 2;
+
+    /// Where row `row`'s packed blocks start and the step from one block to the next.
+    fn row_stream(d: &Dense32, row: usize) -> (usize, usize) {
+        let blocks = d.inputs / PACK;
+        let grouped = d.outputs / ROW_GROUP * ROW_GROUP;
+        if row < grouped {
+            let group_start = row / ROW_GROUP * ROW_GROUP * blocks * ENTRIES;
+            (group_start + row % ROW_GROUP * ENTRIES, ROW_GROUP * ENTRIES)
+        } else {
+            (
+                grouped * blocks * ENTRIES + (row - grouped) * blocks * ENTRIES,
+                ENTRIES,
+            )
+        }
+    }
+
+    /// `y ← W·x + b` for a packed bfloat16 layer, one 32-column block per step.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F; `packed`, `x`, `y` must match `d`'s shape.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn dense_packed_avx512(
+        packed: &[u32],
+        d: &Dense32,
+        x: &[f32],
+        y: &mut [f32],
+    ) {
+        check_packed(packed, d, x, y);
+        let grouped = d.outputs / ROW_GROUP * ROW_GROUP;
+        for r in (0..grouped).step_by(ROW_GROUP) {
+            // SAFETY: rows r .. r + ROW_GROUP exist; the shapes were checked above.
+            unsafe { packed_rows_avx512::<ROW_GROUP>(packed, d, x, y, r) };
+        }
+        for r in grouped..d.outputs {
+            // SAFETY: as above, one row.
+            unsafe { packed_rows_avx512::<1>(packed, d, x, y, r) };
+        }
+    }
+
+    /// Rows `r .. r + R` of [`dense_packed_avx512`] (a constant `R` keeps the accumulators in
+    /// registers).
+    ///
+    /// # Safety
+    /// AVX-512F; rows `r .. r + R` exist and the shapes match.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn packed_rows_avx512<const R: usize>(
+        packed: &[u32],
+        d: &Dense32,
+        x: &[f32],
+        y: &mut [f32],
+        r: usize,
+    ) {
+        let blocks = d.inputs / PACK;
+        // Rows r .. r + R are consecutive entries of one stream (a group, or a single row).
+        let (start, step) = row_stream(d, r);
+        let high = _mm512_set1_epi32(0xFFFF_0000u32 as i32);
+        let mut lo_acc = [_mm512_setzero_ps(); R];
+        let mut hi_acc = [_mm512_setzero_ps(); R];
+        for b in 0..blocks {
+            // SAFETY: block b covers x[32b .. 32b + 32] ⊆ x, and the R rows' entries
+            // [start + b·step, + R·16) lie inside `packed` (shapes checked by the caller).
+            let (xl, xh) = unsafe {
+                (
+                    _mm512_loadu_ps(x.as_ptr().add(b * PACK)),
+                    _mm512_loadu_ps(x.as_ptr().add(b * PACK + ENTRIES)),
+                )
+            };
+            let at = start + b * step;
+            for k in 0..R {
+                let v = unsafe { _mm512_loadu_si512(packed.as_ptr().add(at + k * ENTRIES).cast()) };
+                let wl = _mm512_castsi512_ps(_mm512_slli_epi32::<16>(v));
+                let wh = _mm512_castsi512_ps(_mm512_and_si512(v, high));
+                lo_acc[k] = _mm512_fmadd_ps(wl, xl, lo_acc[k]);
+                hi_acc[k] = _mm512_fmadd_ps(wh, xh, hi_acc[k]);
+            }
+        }
+        for k in 0..R {
+            let sum = _mm512_reduce_add_ps(_mm512_add_ps(lo_acc[k], hi_acc[k]));
+            y[r + k] = d.bias[r + k] + sum + unpacked_tail(d, x, r + k);
+        }
+    }
+
+    /// `y ← b + Σᵢ xᵢ·W[:, i]` for a column-packed bfloat16 layer: up to four 32-output blocks
+    /// (eight accumulators) per pass over the inputs; outputs past the last block by rows.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F; `packed`, `x`, `y` must match `d`'s shape.
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) unsafe fn dense_packed_columns_avx512(
+        packed: &[u32],
+        d: &Dense32,
+        x: &[f32],
+        y: &mut [f32],
+    ) {
+        let (n, m) = (d.inputs, d.outputs);
+        let blocks = m / PACK;
+        assert!(packed.len() == n * blocks * ENTRIES);
+        assert!(x.len() == n && y.len() == m && d.bias.len() == m);
+        let mut b = 0;
+        while b < blocks {
+            let count = (blocks - b).min(4);
+            // SAFETY (all): output blocks b .. b + count exist; the shapes were checked above.
+            unsafe {
+                match count {
+                    1 => column_blocks_avx512::<1>(packed, d, x, y, b),
+                    2 => column_blocks_avx512::<2>(packed, d, x, y, b),
+                    3 => column_blocks_avx512::<3>(packed, d, x, y, b),
+                    _ => column_blocks_avx512::<4>(packed, d, x, y, b),
+                }
+            }
+            b += count;
+        }
+        let start = blocks * PACK;
+        for ((y, row), &bias) in y[start..]
+            .iter_mut()
+            .zip(d.weight[start * n..].chunks_exact(n))
+            .zip(&d.bias[start..])
+        {
+            *y = bias + super::dot_fma(row, x);
+        }
+    }
+
+    /// Output blocks `b .. b + V` of [`dense_packed_columns_avx512`].
+    ///
+    /// # Safety
+    /// AVX-512F; the blocks exist and the shapes match.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn column_blocks_avx512<const V: usize>(
+        packed: &[u32],
+        d: &Dense32,
+        x: &[f32],
+        y: &mut [f32],
+        b: usize,
+    ) {
+        let stride = d.outputs / PACK * ENTRIES;
+        let high = _mm512_set1_epi32(0xFFFF_0000u32 as i32);
+        // SAFETY (loads and stores of this function): outputs 32(b + v) .. 32(b + v) + 32 exist, and
+        // input i's entries [i·stride + 16(b + v), + 16) lie inside `packed`.
+        let mut lo_acc: [__m512; V] = std::array::from_fn(|v| unsafe {
+            _mm512_loadu_ps(d.bias.as_ptr().add((b + v) * PACK))
+        });
+        let mut hi_acc: [__m512; V] = std::array::from_fn(|v| unsafe {
+            _mm512_loadu_ps(d.bias.as_ptr().add((b + v) * PACK + ENTRIES))
+        });
+        for (i, &xi) in x.iter().enumerate() {
+            let xb = _mm512_set1_ps(xi);
+            let at = i * stride + b * ENTRIES;
+            for v in 0..V {
+                let w = unsafe { _mm512_loadu_si512(packed.as_ptr().add(at + v * ENTRIES).cast()) };
+                let wl = _mm512_castsi512_ps(_mm512_slli_epi32::<16>(w));
+                let wh = _mm512_castsi512_ps(_mm512_and_si512(w, high));
+                lo_acc[v] = _mm512_fmadd_ps(wl, xb, lo_acc[v]);
+                hi_acc[v] = _mm512_fmadd_ps(wh, xb, hi_acc[v]);
+            }
+        }
+        for v in 0..V {
+            unsafe {
+                _mm512_storeu_ps(y.as_mut_ptr().add((b + v) * PACK), lo_acc[v]);
+                _mm512_storeu_ps(y.as_mut_ptr().add((b + v) * PACK + ENTRIES), hi_acc[v]);
+            }
+        }
+    }
+
+    /// `y ← W·x + b` for a packed bfloat16 layer, half a 32-column block per step.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA; `packed`, `x`, `y` must match `d`'s shape.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn dense_packed_avx2(packed: &[u32], d: &Dense32, x: &[f32], y: &mut [f32]) {
+        check_packed(packed, d, x, y);
+        let grouped = d.outputs / ROW_GROUP * ROW_GROUP;
+        for r in (0..grouped).step_by(ROW_GROUP) {
+            // SAFETY: rows r .. r + ROW_GROUP exist; the shapes were checked above.
+            unsafe { packed_rows_avx2::<ROW_GROUP>(packed, d, x, y, r) };
+        }
+        for r in grouped..d.outputs {
+            // SAFETY: as above, one row.
+            unsafe { packed_rows_avx2::<1>(packed, d, x, y, r) };
+        }
+    }
+
+    /// Rows `r .. r + R` of [`dense_packed_avx2`].
+    ///
+    /// # Safety
+    /// AVX2 + FMA; rows `r .. r + R` exist and the shapes match.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn packed_rows_avx2<const R: usize>(
+        packed: &[u32],
+        d: &Dense32,
+        x: &[f32],
+        y: &mut [f32],
+        r: usize,
+    ) {
+        let blocks = d.inputs / PACK;
+        let (start, step) = row_stream(d, r);
+        let high = _mm256_set1_epi32(0xFFFF_0000u32 as i32);
+        let mut lo_acc = [_mm256_setzero_ps(); R];
+        let mut hi_acc = [_mm256_setzero_ps(); R];
+        for b in 0..blocks {
+            let at = start + b * step;
+            for q in 0..2 {
+                // Entries 8q .. 8q + 8 of the block: columns 32b + 8q (low) and 32b + 16 + 8q (high).
+                // SAFETY: as in `packed_rows_avx512`, for half a block.
+                let (xl, xh) = unsafe {
+                    (
+                        _mm256_loadu_ps(x.as_ptr().add(b * PACK + 8 * q)),
+                        _mm256_loadu_ps(x.as_ptr().add(b * PACK + ENTRIES + 8 * q)),
+                    )
+                };
+                for k in 0..R {
+                    let entry = at + k * ENTRIES + 8 * q;
+                    let v = unsafe { _mm256_loadu_si256(packed.as_ptr().add(entry).cast()) };
+                    let wl = _mm256_castsi256_ps(_mm256_slli_epi32::<16>(v));
+                    let wh = _mm256_castsi256_ps(_mm256_and_si256(v, high));
+                    lo_acc[k] = _mm256_fmadd_ps(wl, xl, lo_acc[k]);
+                    hi_acc[k] = _mm256_fmadd_ps(wh, xh, hi_acc[k]);
+                }
+            }
+        }
+        for k in 0..R {
+            let mut lanes = [0.0f32; 8];
+            // SAFETY: `lanes` holds 8 f32.
+            unsafe { _mm256_storeu_ps(lanes.as_mut_ptr(), _mm256_add_ps(lo_acc[k], hi_acc[k])) };
+            y[r + k] = d.bias[r + k] + lanes.iter().sum::<f32>() + unpacked_tail(d, x, r + k);
+        }
+    }
+
+    /// Panics unless `packed`, `x`, `y` fit `d` (the kernels' unchecked loads rely on it).
+    fn check_packed(packed: &[u32], d: &Dense32, x: &[f32], y: &mut [f32]) {
+        let blocks = d.inputs / PACK;
+        assert!(packed.len() == d.outputs * blocks * PACK / 2);
+        assert!(x.len() == d.inputs && y.len() == d.outputs && d.bias.len() == d.outputs);
+    }
+
+    /// Row `row`'s columns past the last packed block, from the f32 weights.
+    fn unpacked_tail(d: &Dense32, x: &[f32], row: usize) -> f32 {
+        let n = d.inputs;
+        let start = n / PACK * PACK;
+        let w = &d.weight[row * n + start..(row + 1) * n];
+        w.iter().zip(&x[start..]).map(|(w, x)| w * x).sum()
     }
 }
 
@@ -263,7 +628,13 @@ mod tests {
 
     #[test]
     fn folded_network_matches_nn_infer() {
-        for spec in ["2x40-relu-bn-dropout", "3x17-tanh-bn", "1x9-tanh-dropout"] {
+        // Hidden widths below, at and past one 32-column packed block (plus a tail).
+        for spec in [
+            "2x40-relu-bn-dropout",
+            "3x17-tanh-bn",
+            "1x9-tanh-dropout",
+            "3x70-relu",
+        ] {
             let arch: Arch = spec.parse().unwrap();
             let mut mlp = Mlp::new(&arch.mlp_spec(13, 5, 0.3), 4).unwrap();
             // Move the batch-norm running statistics (and dropout counters) away from their init.
@@ -298,6 +669,15 @@ mod tests {
                 vec![0.0; folded.scratch_len()],
                 vec![0.0; folded.scratch_len()],
             );
+            assert_eq!(
+                folded
+                    .layers
+                    .iter()
+                    .filter(|d| matches!(d.packed, Packing::Columns(_)))
+                    .count(),
+                usize::from(arch.units > 13),
+                "{spec}: only a widening first layer is packed by columns"
+            );
             let mut out = [0.0f32; 5];
             for r in 0..8 {
                 let raw: Vec<f32> = x.row(r).iter().map(|v| v * 3.0 + 1.0).collect();
@@ -305,13 +685,39 @@ mod tests {
                 let mut z = Matrix::from_vec(1, 13, raw.clone()).unwrap();
                 standardizer.apply(&mut z);
                 let reference = mlp.infer(&z, &mut cache).row(0).to_vec();
-                // The dispatched path (AVX2 + FMA where available) and the portable one.
-                let mut portable = [0.0f32; 5];
-                folded.forward_with(&raw, &mut portable, &mut a, &mut b, dot);
-                for ((p, q), r) in out.iter().zip(&reference).zip(&portable) {
-                    let tol = 1e-5 * (1.0 + q.abs());
+                // Every instruction-set path this CPU has multiplies by the same rounded weights.
+                let mut paths = vec![[0.0f32; 5]];
+                folded.forward_with(&raw, &mut paths[0], &mut a, &mut b, |d, x, y| {
+                    dense_rows(d, x, y, dot)
+                });
+                #[cfg(target_arch = "x86_64")]
+                for isa in [Isa::Avx2, Isa::Avx512] {
+                    let supported = match isa {
+                        Isa::Avx512 => detect_isa() == Isa::Avx512,
+                        _ => detect_isa() != Isa::Portable,
+                    };
+                    if supported {
+                        let mut o = [0.0f32; 5];
+                        FoldedMlp {
+                            isa,
+                            ..folded.clone()
+                        }
+                        .forward(&raw, &mut o, &mut a, &mut b);
+                        paths.push(o);
+                    }
+                }
+                for (j, (&p, &q)) in out.iter().zip(&reference).enumerate() {
+                    // bfloat16 rounding of the hidden weights: relative ≤ 2⁻⁹ each.
+                    let tol = 5e-3 * (1.0 + q.abs());
                     assert!((p - q).abs() <= tol, "{spec}: {p} vs {q}");
-                    assert!((r - q).abs() <= tol, "{spec}: portable {r} vs {q}");
+                    for path in &paths {
+                        let tol = 1e-5 * (1.0 + q.abs());
+                        assert!(
+                            (path[j] - p).abs() <= tol,
+                            "{spec}: path {} vs {p}",
+                            path[j]
+                        );
+                    }
                 }
             }
         }

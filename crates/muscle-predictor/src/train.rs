@@ -22,8 +22,11 @@ pub struct TrainReport {
     pub predictor: Predictor,
     /// Curves, best epoch.
     pub outcome: FitOutcome,
-    /// Test MAE per output column.
+    /// Test MAE per output column (the trained f32 network).
     pub test_mae: Vec<f64>,
+    /// Test MAE per output column of the served predictor (bfloat16 weights, see
+    /// [`crate::infer::FoldedMlp`]): what `--obs augmented` sees.
+    pub served_test_mae: Vec<f64>,
     /// Test MAE per output column of predicting the training mean of each column.
     pub baseline_mae: Vec<f64>,
     /// Rows used for fitting, validation and test.
@@ -80,13 +83,28 @@ pub fn train_final(
         data.header.input_names.clone(),
         data.header.output_names.clone(),
     )?;
+    let served_test_mae = served_column_mae(&predictor, data, &split.test);
     Ok(TrainReport {
         predictor,
         outcome,
         test_mae,
+        served_test_mae,
         baseline_mae,
         rows: (fit_rows.len(), val_rows.len(), split.test.len()),
     })
+}
+
+/// Per-column MAE on `rows` of the served single-row predictor.
+pub fn served_column_mae(predictor: &Predictor, data: &Dataset, rows: &[usize]) -> Vec<f64> {
+    let mut sum = vec![0.0f64; data.outputs.cols()];
+    let mut out = vec![0.0f32; data.outputs.cols()];
+    for &r in rows {
+        predictor.predict_one(data.inputs.row(r), &mut out);
+        for ((s, &p), &t) in sum.iter_mut().zip(&out).zip(data.outputs.row(r)) {
+            *s += (p - t).abs() as f64;
+        }
+    }
+    sum.iter().map(|s| s / rows.len().max(1) as f64).collect()
 }
 
 /// Per-column MAE on `test` of predicting each column's mean over `train`.
@@ -124,7 +142,7 @@ pub fn per_muscle(
     column_mae: &[f64],
     velocity_scale: Option<&[f64]>,
 ) -> Result<Vec<MuscleMae>, PredictorError> {
-    if output_names.len() % 3 != 0 || column_mae.len() != output_names.len() {
+    if !output_names.len().is_multiple_of(3) || column_mae.len() != output_names.len() {
         return Err(PredictorError::Invalid(format!(
             "{} outputs are not (force, length, velocity) triples",
             output_names.len()

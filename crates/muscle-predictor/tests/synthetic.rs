@@ -1,8 +1,8 @@
 //! Fitting, early stopping, cross-validation and predictor files on synthetic data (no simulator).
 
-use muscle_predictor::cv::{cross_validate, read_results};
+use muscle_predictor::cv::{cross_validate, cross_validated_rows, read_results};
 use muscle_predictor::fit::{Problem, fit, mean_mae};
-use muscle_predictor::split::Standardizer;
+use muscle_predictor::split::{Standardizer, train_test_split};
 use muscle_predictor::train::train_final;
 use muscle_predictor::{Arch, Dataset, DatasetHeader, Predictor, PredictorConfig};
 use nn::Matrix;
@@ -108,7 +108,7 @@ fn cv_ranks_resumes_and_training_beats_the_mean() {
         .collect();
     let out = dir.join("cv");
     let fresh = std::sync::atomic::AtomicUsize::new(0);
-    let ranked = cross_validate(&data, &config, &archs, 25, &out, |_, resumed| {
+    let ranked = cross_validate(&data, &config, &archs, 25, None, &out, |_, resumed| {
         if !resumed {
             fresh.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }
@@ -125,7 +125,7 @@ fn cv_ranks_resumes_and_training_beats_the_mean() {
     assert_ne!(ranked[0].arch, "1x8-tanh");
     // Resume: nothing is refitted, the same ranking comes back (and from the stored files).
     let refit = std::sync::atomic::AtomicUsize::new(0);
-    let again = cross_validate(&data, &config, &archs, 25, &out, |_, resumed| {
+    let again = cross_validate(&data, &config, &archs, 25, None, &out, |_, resumed| {
         if !resumed {
             refit.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }
@@ -134,9 +134,41 @@ fn cv_ranks_resumes_and_training_beats_the_mean() {
     assert_eq!(refit.into_inner(), 0);
     assert_eq!(again, ranked);
     assert_eq!(read_results(&out).unwrap(), ranked);
-    // Other settings on the same folder are refused.
-    let e = cross_validate(&data, &config, &archs, 26, &out, |_, _| {}).unwrap_err();
+    // Other settings on the same folder are refused (epoch cap, or a row subset).
+    let e = cross_validate(&data, &config, &archs, 26, None, &out, |_, _| {}).unwrap_err();
     assert!(e.to_string().contains("other data or settings"), "{e}");
+    let e = cross_validate(&data, &config, &archs, 25, Some(600), &out, |_, _| {}).unwrap_err();
+    assert!(e.to_string().contains("other data or settings"), "{e}");
+
+    // `--rows`: a subset of the training part, never a test row, recorded with the result.
+    let split = train_test_split(
+        data.len(),
+        config.split.test_fraction,
+        nn::seed::derive(config.seed, &[muscle_predictor::cv::SPLIT]),
+    );
+    let subset = cross_validated_rows(data.len(), &config, Some(600));
+    assert_eq!(subset.len(), 600);
+    assert!(
+        subset
+            .iter()
+            .all(|r| split.train.contains(r) && !split.test.contains(r))
+    );
+    assert_eq!(cross_validated_rows(data.len(), &config, None), split.train);
+    let small = cross_validate(
+        &data,
+        &config,
+        &archs[..1],
+        25,
+        Some(600),
+        &dir.join("cv_rows"),
+        |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(small[0].settings.cv_rows, 600);
+    assert_eq!(
+        ranked.iter().map(|r| r.settings.cv_rows).max(),
+        Some(split.train.len())
+    );
 
     // Final training: far better than predicting the training mean; the file round-trips exactly.
     let best = ranked[0].architecture().unwrap();

@@ -102,7 +102,7 @@ impl Trainer {
     ) -> Result<BcReport, PpoError> {
         let d = self.obs_norm_dim();
         let a = self.policy.policy.action_dim();
-        if d == 0 || observations.len() % d != 0 || env_actions.len() % a != 0 {
+        if d == 0 || !observations.len().is_multiple_of(d) || !env_actions.len().is_multiple_of(a) {
             return Err(bc_error(format!(
                 "{} observation values and {} action values are not whole rows of {d} and {a}",
                 observations.len(),

@@ -3,7 +3,7 @@
 //!
 //! - `collect --steps N --out FILE [--resume]`: random controls through the VecEnv into a chunked,
 //!   resumable dataset (progress bar; `FILE.config.toml` gets the resolved config).
-//! - `cv --data FILE [--folds K] [--quick] [--out DIR]`: k-fold CV over the Table 3.4 grid, resumable;
+//! - `cv --data FILE [--folds K] [--quick] [--rows N] [--max-epochs E] [--out DIR]`: k-fold CV over the Table 3.4 grid, resumable;
 //!   `DIR/cv_table.{md,csv}` ranked like Table 4.3.
 //! - `train --data FILE [--arch best|SPEC] [--cv-dir DIR] [--out DIR]`: final fit, `DIR/predictor.bin`
 //!   (the file `--obs augmented` loads), `DIR/test_mae.{md,csv}` (Table 4.4), `DIR/loss_curve.png`
@@ -80,6 +80,13 @@ struct CvArgs {
     /// Reduced grid and epoch cap (cv.quick) for smoke tests.
     #[arg(long)]
     quick: bool,
+    /// Cross-validate only this many training rows (a seeded random subset of the training part; the
+    /// test rows stay unseen). Default: all.
+    #[arg(long)]
+    rows: Option<usize>,
+    /// Override the epoch cap (fit.max_epochs, or cv.quick.max_epochs with --quick).
+    #[arg(long)]
+    max_epochs: Option<usize>,
     /// Output folder (results/, cv_table.md, cv_table.csv, config.toml); rerun to resume.
     #[arg(long, default_value = "runs/predictor-cv")]
     out: PathBuf,
@@ -201,7 +208,7 @@ fn run_cv(args: CvArgs) -> anyhow::Result<()> {
     }
     config.validate(&args.common.config)?;
     let data = Dataset::load(&args.data)?;
-    let (archs, max_epochs) = if args.quick {
+    let (archs, mut max_epochs) = if args.quick {
         (
             config.cv.quick.grid.architectures(),
             config.cv.quick.max_epochs,
@@ -209,14 +216,24 @@ fn run_cv(args: CvArgs) -> anyhow::Result<()> {
     } else {
         (config.cv.grid.architectures(), config.fit.max_epochs)
     };
+    if let Some(e) = args.max_epochs {
+        anyhow::ensure!(e > 0, "--max-epochs 0: expected at least one epoch");
+        max_epochs = e;
+    }
+    anyhow::ensure!(
+        args.rows.is_none_or(|r| r > 0),
+        "--rows 0: expected a positive number of training rows"
+    );
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     write(
         &args.out.join("config.toml"),
         &format!(
-            "# data = {}\n# quick = {}\n{}",
+            "# data = {}\n# quick = {}\n# max_epochs = {max_epochs}\n# rows = {}\n{}",
             args.data.display(),
             args.quick,
+            args.rows
+                .map_or_else(|| "all".to_string(), |r| r.to_string()),
             config.to_toml()
         ),
     )?;
@@ -224,8 +241,10 @@ fn run_cv(args: CvArgs) -> anyhow::Result<()> {
     let done = std::sync::atomic::AtomicUsize::new(0);
     let started = Instant::now();
     println!(
-        "cv: {} rows, {} architectures × {} folds, ≤ {max_epochs} epochs, {} threads",
+        "cv: {} rows ({} training rows cross-validated), {} architectures × {} folds, ≤ {max_epochs} epochs, {} threads",
         data.len(),
+        args.rows
+            .map_or_else(|| "all".to_string(), |r| format!("≤ {r}")),
         total,
         config.cv.folds,
         muscle_predictor::cv::threads()
@@ -235,6 +254,7 @@ fn run_cv(args: CvArgs) -> anyhow::Result<()> {
         &config,
         &archs,
         max_epochs,
+        args.rows,
         &args.out,
         |r, resumed| {
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
@@ -309,7 +329,14 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     let model = per_muscle(names, &report.test_mae, scales.as_deref())?;
     let baseline = per_muscle(names, &report.baseline_mae, scales.as_deref())?;
     let (md, csv) = test_tables(&model, &baseline);
-    write(&args.out.join("test_mae.md"), &md)?;
+    let served = per_muscle(names, &report.served_test_mae, scales.as_deref())?;
+    let (sf, sl, sv, _) = overall(&served);
+    write(
+        &args.out.join("test_mae.md"),
+        &format!(
+            "{md}\nServed predictor (bfloat16 weights, what `--obs augmented` uses): test MAE force {sf:.4}, length {sl:.4}, velocity {sv:.4} (normalised).\n"
+        ),
+    )?;
     write(&args.out.join("test_mae.csv"), &csv)?;
     let o = &report.outcome;
     let mut curves = String::from("epoch,train_mae,validation_mae\n");
@@ -341,6 +368,9 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     println!(
         "test MAE: force {f:.4} (thesis 0.082), length {l:.4} (thesis 0.018), velocity {v:.4} normalised{} (thesis 0.228 m/s)",
         vs.map_or(String::new(), |vs| format!(" = {vs:.4} m/s"))
+    );
+    println!(
+        "served predictor (bfloat16 weights, as --obs augmented uses it): test MAE force {sf:.4}, length {sl:.4}, velocity {sv:.4} normalised"
     );
     println!("predictor: {}", predictor_path.display());
     Ok(())
