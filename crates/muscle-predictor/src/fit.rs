@@ -85,6 +85,19 @@ pub fn mean_mae(mlp: &Mlp, problem: Problem<'_>, rows: &[usize]) -> f64 {
     c.iter().sum::<f64>() / c.len().max(1) as f64
 }
 
+/// One finished epoch, as reported to [`fit_reporting`]'s observer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpochStats {
+    /// 0-based epoch.
+    pub epoch: usize,
+    /// Training MAE (mean of the train-mode batch losses).
+    pub train_mae: f64,
+    /// Validation MAE (eval mode).
+    pub validation_mae: f64,
+    /// Best epoch so far.
+    pub best_epoch: usize,
+}
+
 /// Trains `spec` on `train` rows, early-stopping on `validation` rows, for at most `max_epochs`.
 pub fn fit(
     spec: &MlpSpec,
@@ -94,6 +107,21 @@ pub fn fit(
     config: &FitConfig,
     max_epochs: usize,
     seed: u64,
+) -> Result<FitOutcome, PredictorError> {
+    let rows = (train, validation);
+    fit_reporting(spec, problem, rows, config, max_epochs, seed, &mut |_| {})
+}
+
+/// [`fit`] on `(train, validation)` rows, calling `on_epoch` after every epoch (progress of long
+/// fits).
+pub fn fit_reporting(
+    spec: &MlpSpec,
+    problem: Problem<'_>,
+    (train, validation): (&[usize], &[usize]),
+    config: &FitConfig,
+    max_epochs: usize,
+    seed: u64,
+    on_epoch: &mut dyn FnMut(&EpochStats),
 ) -> Result<FitOutcome, PredictorError> {
     if train.len() < 2 || validation.is_empty() {
         return Err(PredictorError::Invalid(format!(
@@ -158,7 +186,14 @@ pub fn fit(
         }
         if val < best.0 {
             best = (val, epoch, mlp.clone());
-        } else if epoch - best.1 >= config.patience {
+        }
+        on_epoch(&EpochStats {
+            epoch,
+            train_mae: train_mae[epoch],
+            validation_mae: val,
+            best_epoch: best.1,
+        });
+        if best.1 != epoch && epoch - best.1 >= config.patience {
             break;
         }
     }

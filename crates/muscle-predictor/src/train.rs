@@ -8,7 +8,7 @@ use crate::config::PredictorConfig;
 use crate::cv::SPLIT;
 use crate::dataset::Dataset;
 use crate::error::PredictorError;
-use crate::fit::{FitOutcome, Problem, column_mae, fit};
+use crate::fit::{EpochStats, FitOutcome, Problem, column_mae, fit_reporting};
 use crate::predictor::Predictor;
 use crate::split::{Standardizer, train_test_split};
 
@@ -33,12 +33,14 @@ pub struct TrainReport {
     pub rows: (usize, usize, usize),
 }
 
-/// Trains `arch` on the training part of `data` and evaluates it on the test part.
+/// Trains `arch` on the training part of `data` and evaluates it on the test part; `on_epoch` sees
+/// every finished epoch.
 pub fn train_final(
     data: &Dataset,
     config: &PredictorConfig,
     arch: Arch,
     max_epochs: usize,
+    on_epoch: &mut dyn FnMut(&EpochStats),
 ) -> Result<TrainReport, PredictorError> {
     let split = train_test_split(
         data.len(),
@@ -65,14 +67,14 @@ pub fn train_final(
         data.outputs.cols(),
         config.fit.dropout_p,
     );
-    let outcome = fit(
+    let outcome = fit_reporting(
         &spec,
         problem,
-        fit_rows,
-        val_rows,
+        (fit_rows, val_rows),
         &config.fit,
         max_epochs,
         nn::seed::derive(config.seed, &[FINAL]),
+        on_epoch,
     )?;
     let test_mae = column_mae(&outcome.mlp, problem, &split.test);
     let baseline_mae = mean_baseline_mae(data, fit_rows, &split.test);

@@ -172,7 +172,7 @@ fn cv_ranks_resumes_and_training_beats_the_mean() {
 
     // Final training: far better than predicting the training mean; the file round-trips exactly.
     let best = ranked[0].architecture().unwrap();
-    let report = train_final(&data, &config, best, 60).unwrap();
+    let report = train_final(&data, &config, best, 60, &mut |_| {}).unwrap();
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let (model, baseline) = (mean(&report.test_mae), mean(&report.baseline_mae));
     assert!(

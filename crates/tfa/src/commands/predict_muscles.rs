@@ -317,7 +317,18 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
         data.len()
     );
     let started = Instant::now();
-    let report = train_final(&data, &config, arch, max_epochs)
+    let mut last = Instant::now();
+    let report = train_final(&data, &config, arch, max_epochs, &mut |e| {
+        println!(
+            "epoch {:>3}/{max_epochs}: train MAE {:.5}, validation MAE {:.5} (best epoch {}) in {:.1} s",
+            e.epoch + 1,
+            e.train_mae,
+            e.validation_mae,
+            e.best_epoch + 1,
+            last.elapsed().as_secs_f64()
+        );
+        last = Instant::now();
+    })
         .with_context(|| format!("training on {}", args.data.display()))?;
     let seconds = started.elapsed().as_secs_f64();
     let scales = if data.header.meta.is_empty() {
