@@ -8,7 +8,9 @@
 //! normalisation needs two). Everything is seeded: the same seed gives bit-identical networks
 //! whatever the number of threads elsewhere.
 
-use nn::{Adam, AdamConfig, ForwardCache, Matrix, Mlp, MlpSpec, Mode};
+use std::path::Path;
+
+use nn::{Adam, AdamConfig, Archive, ArchiveWriter, ForwardCache, Matrix, Mlp, MlpSpec, Mode};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
@@ -49,6 +51,124 @@ pub struct FitOutcome {
     pub validation_mae: Vec<f64>,
     /// Samples passed forward and backward (for throughput).
     pub samples_trained: u64,
+}
+
+/// The resumable part of a fit besides the network and the optimizer.
+struct FitState {
+    /// (validation MAE, epoch, network) of the best epoch.
+    best: (f64, usize, Mlp),
+    train_mae: Vec<f64>,
+    validation_mae: Vec<f64>,
+    samples_trained: u64,
+    /// Early stopping has ended the fit.
+    stopped: bool,
+}
+
+/// What a checkpoint must match to be resumed: the network spec, rows, fit settings and seed.
+fn fingerprint(
+    spec: &MlpSpec,
+    problem: Problem<'_>,
+    (train, validation): (&[usize], &[usize]),
+    config: &FitConfig,
+    seed: u64,
+) -> String {
+    // FNV-1a over the row indices: cheap, and any other split or subset changes it.
+    let rows = train
+        .iter()
+        .chain(validation)
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, &r| {
+            (h ^ r as u64).wrapping_mul(0x0000_0100_0000_01b3)
+        });
+    format!(
+        "spec {spec:?}; data {}x{} -> {}; rows {} + {} (hash {rows:016x}); lr {} batch {} patience {} dropout {}; seed {seed}",
+        problem.inputs.rows(),
+        problem.inputs.cols(),
+        problem.targets.cols(),
+        train.len(),
+        validation.len(),
+        config.learning_rate,
+        config.batch_size,
+        config.patience,
+        config.dropout_p,
+    )
+}
+
+/// Writes the fit state (atomically).
+fn save_checkpoint(
+    path: &Path,
+    fingerprint: &str,
+    mlp: &Mlp,
+    adam: &Adam,
+    state: &FitState,
+) -> Result<(), PredictorError> {
+    let mut w = ArchiveWriter::new();
+    w.put_u64s("fit.version", &[CHECKPOINT_VERSION]);
+    w.put_bytes("fit.fingerprint", fingerprint.as_bytes());
+    mlp.save_into(&mut w, "mlp");
+    adam.save_into(&mut w, "adam");
+    state.best.2.save_into(&mut w, "best");
+    w.put_f64s("fit.best_validation_mae", &[state.best.0]);
+    w.put_u64s(
+        "fit.best_epoch_samples_stopped",
+        &[
+            state.best.1 as u64,
+            state.samples_trained,
+            u64::from(state.stopped),
+        ],
+    );
+    w.put_f64s("fit.train_mae", &state.train_mae);
+    w.put_f64s("fit.validation_mae", &state.validation_mae);
+    w.save(path)?;
+    Ok(())
+}
+
+/// Reads a checkpoint of the same fit into (network, state) and `adam`.
+fn load_checkpoint(
+    path: &Path,
+    fingerprint: &str,
+    adam: &mut Adam,
+) -> Result<(Mlp, FitState), PredictorError> {
+    let a = Archive::load(path)?;
+    let version = a.u64("fit.version")?;
+    if version != CHECKPOINT_VERSION {
+        return Err(PredictorError::file(
+            path,
+            format!("fit checkpoint version {version}, expected {CHECKPOINT_VERSION}"),
+        ));
+    }
+    if a.bytes("fit.fingerprint")? != fingerprint.as_bytes() {
+        return Err(PredictorError::file(
+            path,
+            "is the checkpoint of another fit (architecture, data, rows, settings or seed differ); use another --out or delete it",
+        ));
+    }
+    let mlp = Mlp::load_from(&a, "mlp")?;
+    adam.load_state_from(&a, "adam")?;
+    let best_mlp = Mlp::load_from(&a, "best")?;
+    let best_val = a.f64s("fit.best_validation_mae", Some(1))?[0];
+    let ints = a.u64s("fit.best_epoch_samples_stopped", Some(3))?;
+    let train_mae = a.f64s("fit.train_mae", None)?;
+    let validation_mae = a.f64s("fit.validation_mae", Some(train_mae.len()))?;
+    if ints[0] as usize >= train_mae.len().max(1) {
+        return Err(PredictorError::file(
+            path,
+            format!(
+                "best epoch {} of {} recorded epochs (expected an earlier one)",
+                ints[0],
+                train_mae.len()
+            ),
+        ));
+    }
+    Ok((
+        mlp,
+        FitState {
+            best: (best_val, ints[0] as usize, best_mlp),
+            train_mae,
+            validation_mae,
+            samples_trained: ints[1],
+            stopped: ints[2] != 0,
+        },
+    ))
 }
 
 /// Mean absolute error per output column of `mlp` on `rows` (eval mode), accumulated in f64.
@@ -109,11 +229,26 @@ pub fn fit(
     seed: u64,
 ) -> Result<FitOutcome, PredictorError> {
     let rows = (train, validation);
-    fit_reporting(spec, problem, rows, config, max_epochs, seed, &mut |_| {})
+    fit_reporting(
+        spec,
+        problem,
+        rows,
+        config,
+        max_epochs,
+        seed,
+        None,
+        &mut |_| {},
+    )
 }
 
+/// Version of the [`fit_reporting`] checkpoint records.
+const CHECKPOINT_VERSION: u64 = 1;
+
 /// [`fit`] on `(train, validation)` rows, calling `on_epoch` after every epoch (progress of long
-/// fits).
+/// fits). With `checkpoint`, the whole state (network, Adam moments, best network, curves) is
+/// written there atomically after every epoch, and a fit finding a checkpoint of the same problem
+/// continues from it, bit-identically to an uninterrupted fit (`max_epochs` may differ).
+#[allow(clippy::too_many_arguments)]
 pub fn fit_reporting(
     spec: &MlpSpec,
     problem: Problem<'_>,
@@ -121,6 +256,7 @@ pub fn fit_reporting(
     config: &FitConfig,
     max_epochs: usize,
     seed: u64,
+    checkpoint: Option<&Path>,
     on_epoch: &mut dyn FnMut(&EpochStats),
 ) -> Result<FitOutcome, PredictorError> {
     if train.len() < 2 || validation.is_empty() {
@@ -151,16 +287,30 @@ pub fn fit_reporting(
     let (mut xb, mut yb, mut grad) = (Matrix::default(), Matrix::default(), Matrix::default());
     let mut cache = ForwardCache::default();
     let mut order = train.to_vec();
-    let mut best = (f64::INFINITY, 0usize, mlp.clone());
-    let (mut train_mae, mut validation_mae) = (Vec::new(), Vec::new());
-    let mut samples_trained = 0u64;
-
-    for epoch in 0..max_epochs {
+    let epoch_shuffle =
+        |epoch: usize| StdRng::seed_from_u64(nn::seed::derive(seed, &[SHUFFLE, epoch as u64]));
+    let mut state = FitState {
+        best: (f64::INFINITY, 0, mlp.clone()),
+        train_mae: Vec::new(),
+        validation_mae: Vec::new(),
+        samples_trained: 0,
+        stopped: false,
+    };
+    let fingerprint = fingerprint(spec, problem, (train, validation), config, seed);
+    if let Some(path) = checkpoint.filter(|p| p.exists()) {
+        (mlp, state) = load_checkpoint(path, &fingerprint, &mut adam)?;
+        // The epoch orders are cumulative shuffles: replay them.
+        for epoch in 0..state.train_mae.len() {
+            shuffle(&mut order, &mut epoch_shuffle(epoch));
+        }
+    }
+    let st = &mut state;
+    for epoch in st.train_mae.len()..max_epochs {
+        if st.stopped {
+            break;
+        }
         // ---- One epoch of shuffled mini-batches. ----
-        shuffle(
-            &mut order,
-            &mut StdRng::seed_from_u64(nn::seed::derive(seed, &[SHUFFLE, epoch as u64])),
-        );
+        shuffle(&mut order, &mut epoch_shuffle(epoch));
         let (mut loss_sum, mut loss_n) = (0.0f64, 0usize);
         for batch in order.chunks(config.batch_size).filter(|b| b.len() >= 2) {
             xb.gather_rows(problem.inputs, batch);
@@ -173,36 +323,37 @@ pub fn fit_reporting(
             loss_sum += loss as f64 * batch.len() as f64;
             loss_n += batch.len();
         }
-        samples_trained += loss_n as u64;
-        train_mae.push(loss_sum / loss_n.max(1) as f64);
+        st.samples_trained += loss_n as u64;
+        st.train_mae.push(loss_sum / loss_n.max(1) as f64);
 
         // ---- Validation and early stopping. ----
         let val = mean_mae(&mlp, problem, validation);
-        validation_mae.push(val);
+        st.validation_mae.push(val);
         if !val.is_finite() {
             return Err(PredictorError::Invalid(format!(
                 "training diverged: validation MAE {val} at epoch {epoch} (lower fit.learning_rate)"
             )));
         }
-        if val < best.0 {
-            best = (val, epoch, mlp.clone());
+        if val < st.best.0 {
+            st.best = (val, epoch, mlp.clone());
         }
         on_epoch(&EpochStats {
             epoch,
-            train_mae: train_mae[epoch],
+            train_mae: st.train_mae[epoch],
             validation_mae: val,
-            best_epoch: best.1,
+            best_epoch: st.best.1,
         });
-        if best.1 != epoch && epoch - best.1 >= config.patience {
-            break;
+        st.stopped = st.best.1 != epoch && epoch - st.best.1 >= config.patience;
+        if let Some(path) = checkpoint {
+            save_checkpoint(path, &fingerprint, &mlp, &adam, st)?;
         }
     }
     Ok(FitOutcome {
-        mlp: best.2,
-        best_epoch: best.1,
-        best_validation_mae: best.0,
-        train_mae,
-        validation_mae,
-        samples_trained,
+        mlp: state.best.2,
+        best_epoch: state.best.1,
+        best_validation_mae: state.best.0,
+        train_mae: state.train_mae,
+        validation_mae: state.validation_mae,
+        samples_trained: state.samples_trained,
     })
 }

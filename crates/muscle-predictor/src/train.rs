@@ -3,6 +3,8 @@
 //! stopping and the training/validation curve), then test MAE overall and per muscle on the held-out
 //! test part (thesis Table 4.4), next to a predict-the-training-mean baseline.
 
+use std::path::Path;
+
 use crate::arch::Arch;
 use crate::config::PredictorConfig;
 use crate::cv::SPLIT;
@@ -34,12 +36,14 @@ pub struct TrainReport {
 }
 
 /// Trains `arch` on the training part of `data` and evaluates it on the test part; `on_epoch` sees
-/// every finished epoch.
+/// every finished epoch. With `checkpoint` the fit saves its state there after every epoch and
+/// resumes from it (see [`fit_reporting`]).
 pub fn train_final(
     data: &Dataset,
     config: &PredictorConfig,
     arch: Arch,
     max_epochs: usize,
+    checkpoint: Option<&Path>,
     on_epoch: &mut dyn FnMut(&EpochStats),
 ) -> Result<TrainReport, PredictorError> {
     let split = train_test_split(
@@ -74,6 +78,7 @@ pub fn train_final(
         &config.fit,
         max_epochs,
         nn::seed::derive(config.seed, &[FINAL]),
+        checkpoint,
         on_epoch,
     )?;
     let test_mae = column_mae(&outcome.mlp, problem, &split.test);

@@ -73,7 +73,7 @@ fn collect_resume_train_and_augment() {
     assert!(meta.velocity_scale_m_per_s.iter().all(|&v| v > 0.0));
 
     let arch: Arch = "2x128-relu".parse().unwrap();
-    let report = train_final(&data, &config, arch, 40, &mut |_| {}).unwrap();
+    let report = train_final(&data, &config, arch, 40, None, &mut |_| {}).unwrap();
     let names = &data.header.output_names;
     let model = per_muscle(names, &report.test_mae, None).unwrap();
     let base = per_muscle(names, &report.baseline_mae, None).unwrap();

@@ -1,7 +1,7 @@
 //! Fitting, early stopping, cross-validation and predictor files on synthetic data (no simulator).
 
 use muscle_predictor::cv::{cross_validate, cross_validated_rows, read_results};
-use muscle_predictor::fit::{Problem, fit, mean_mae};
+use muscle_predictor::fit::{Problem, fit, fit_reporting, mean_mae};
 use muscle_predictor::split::{Standardizer, train_test_split};
 use muscle_predictor::train::train_final;
 use muscle_predictor::{Arch, Dataset, DatasetHeader, Predictor, PredictorConfig};
@@ -91,6 +91,71 @@ fn early_stopping_restores_the_best_epoch() {
     // Same seed, same network.
     let again = fit(&spec, problem, &train, &val, &config, 500, 3).unwrap();
     assert_eq!(again.mlp, o.mlp);
+
+    // Interrupted after 3 epochs and resumed from the checkpoint: bit-identical to the
+    // uninterrupted fit (dropout and batch norm included, whose state the checkpoint must carry).
+    let spec = "2x64-relu-bn-dropout"
+        .parse::<Arch>()
+        .unwrap()
+        .mlp_spec(3, 2, 0.2);
+    let whole = fit(&spec, problem, &train, &val, &config, 500, 3).unwrap();
+    let dir = temp_dir("fit_resume");
+    let checkpoint = dir.join("fit_checkpoint.bin");
+    let rows = (&train[..], &val[..]);
+    let first = fit_reporting(
+        &spec,
+        problem,
+        rows,
+        &config,
+        3,
+        3,
+        Some(&checkpoint),
+        &mut |_| {},
+    );
+    assert_eq!(first.unwrap().train_mae.len(), 3);
+    let mut resumed_epochs = Vec::new();
+    let resumed = fit_reporting(
+        &spec,
+        problem,
+        rows,
+        &config,
+        500,
+        3,
+        Some(&checkpoint),
+        &mut |e| resumed_epochs.push(e.epoch),
+    )
+    .unwrap();
+    assert_eq!(resumed_epochs.first(), Some(&3), "continues at epoch 3");
+    assert_eq!(resumed.mlp, whole.mlp);
+    assert_eq!(resumed.train_mae, whole.train_mae);
+    assert_eq!(resumed.validation_mae, whole.validation_mae);
+    assert_eq!(resumed.best_epoch, whole.best_epoch);
+    // A finished fit's checkpoint reloads without training; another fit's is refused.
+    let mut trained = 0;
+    let reloaded = fit_reporting(
+        &spec,
+        problem,
+        rows,
+        &config,
+        500,
+        3,
+        Some(&checkpoint),
+        &mut |_| trained += 1,
+    )
+    .unwrap();
+    assert_eq!((trained, reloaded.mlp), (0, whole.mlp));
+    let e = fit_reporting(
+        &spec,
+        problem,
+        rows,
+        &config,
+        500,
+        4,
+        Some(&checkpoint),
+        &mut |_| {},
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("another fit"), "{e}");
 }
 
 #[test]
@@ -172,7 +237,7 @@ fn cv_ranks_resumes_and_training_beats_the_mean() {
 
     // Final training: far better than predicting the training mean; the file round-trips exactly.
     let best = ranked[0].architecture().unwrap();
-    let report = train_final(&data, &config, best, 60, &mut |_| {}).unwrap();
+    let report = train_final(&data, &config, best, 60, None, &mut |_| {}).unwrap();
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let (model, baseline) = (mean(&report.test_mae), mean(&report.baseline_mae));
     assert!(

@@ -3,11 +3,12 @@
 //!
 //! - `collect --steps N --out FILE [--resume]`: random controls through the VecEnv into a chunked,
 //!   resumable dataset (progress bar; `FILE.config.toml` gets the resolved config).
-//! - `cv --data FILE [--folds K] [--quick] [--rows N] [--max-epochs E] [--out DIR]`: k-fold CV over the Table 3.4 grid, resumable;
+//! - `cv --data FILE [--folds K] [--quick] [--rows N] [--max-epochs E] [--out DIR]`: k-fold CV over
+//!   the Table 3.4 grid (on all training rows or a seeded subset of N), resumable;
 //!   `DIR/cv_table.{md,csv}` ranked like Table 4.3.
 //! - `train --data FILE [--arch best|SPEC] [--cv-dir DIR] [--out DIR]`: final fit, `DIR/predictor.bin`
 //!   (the file `--obs augmented` loads), `DIR/test_mae.{md,csv}` (Table 4.4), `DIR/loss_curve.png`
-//!   (Fig. 4.3), `DIR/curves.csv`.
+//!   (Fig. 4.3), `DIR/curves.csv`; `DIR/fit_checkpoint.bin` after every epoch, so a rerun resumes.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -109,7 +110,8 @@ struct TrainArgs {
     /// Override fit.max_epochs.
     #[arg(long)]
     max_epochs: Option<usize>,
-    /// Output folder (predictor.bin, test_mae.md/.csv, loss_curve.png, curves.csv, config.toml).
+    /// Output folder (predictor.bin, test_mae.md/.csv, loss_curve.png, curves.csv, config.toml,
+    /// fit_checkpoint.bin); rerun to resume an interrupted fit.
     #[arg(long, default_value = "runs/predictor")]
     out: PathBuf,
     #[command(flatten)]
@@ -317,8 +319,15 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
         data.len()
     );
     let started = Instant::now();
-    let mut last = Instant::now();
-    let report = train_final(&data, &config, arch, max_epochs, &mut |e| {
+    let (mut last, mut epochs_run) = (Instant::now(), 0usize);
+    let checkpoint = args.out.join("fit_checkpoint.bin");
+    if checkpoint.exists() {
+        println!(
+            "train: resuming from {} (delete it to start over)",
+            checkpoint.display()
+        );
+    }
+    let report = train_final(&data, &config, arch, max_epochs, Some(&checkpoint), &mut |e| {
         println!(
             "epoch {:>3}/{max_epochs}: train MAE {:.5}, validation MAE {:.5} (best epoch {}) in {:.1} s",
             e.epoch + 1,
@@ -328,6 +337,7 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
             last.elapsed().as_secs_f64()
         );
         last = Instant::now();
+        epochs_run += 1;
     })
         .with_context(|| format!("training on {}", args.data.display()))?;
     let seconds = started.elapsed().as_secs_f64();
@@ -374,7 +384,10 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
         o.best_epoch + 1,
         o.validation_mae.len(),
         seconds,
-        o.samples_trained as f64 / seconds.max(1e-9)
+        // Samples of the epochs run now (a resumed fit's earlier epochs took no time here).
+        o.samples_trained as f64 * epochs_run as f64
+            / o.train_mae.len().max(1) as f64
+            / seconds.max(1e-9)
     );
     println!(
         "test MAE: force {f:.4} (thesis 0.082), length {l:.4} (thesis 0.018), velocity {v:.4} normalised{} (thesis 0.228 m/s)",
