@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 
 use gait_env::{EnvConfig, EnvSpec, GaitEnv, ObsLayout};
 use muscle_predictor::collect::{CollectMeta, collect};
-use muscle_predictor::train::{per_muscle, train_final};
+use muscle_predictor::train::{
+    mean_baseline_mae, overall, per_muscle, served_column_mae, train_final,
+};
 use muscle_predictor::{Arch, Dataset, Predictor, PredictorConfig};
 
 fn root() -> PathBuf {
@@ -104,5 +106,43 @@ fn collect_resume_train_and_augment() {
     let mut direct = [0.0f32; 45];
     report.predictor.predict_one(&obs[..46], &mut direct);
     assert_eq!(&obs[46..], &direct[..]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The committed predictor (`models/predictor/`, trained on 2 M rows by the commands in
+/// `docs/muscle_predictor.md`) still fits the environment: on fresh rows of another seed it loads for
+/// `--obs augmented` and stays near its recorded test MAE (force 0.064, length 0.005, velocity 0.018).
+#[test]
+fn committed_predictor_fits_the_environment() {
+    let dir = std::env::temp_dir().join(format!("mp-committed-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = root().join("models/predictor/tfa_amputee_3x512_tanh.bin");
+    Predictor::load_for_env(&path).unwrap();
+    let predictor = Predictor::load(&path).unwrap();
+    let mut config = config();
+    config.seed = 977;
+    let data_path = dir.join("fresh.bin");
+    collect(&config, env_config(), &data_path, 2000, false, None, |_| {}).unwrap();
+    let data = Dataset::load(&data_path).unwrap();
+    assert_eq!(predictor.output_names(), &data.header.output_names[..]);
+    let rows: Vec<usize> = (0..data.len()).collect();
+    let served = served_column_mae(&predictor, &data, &rows);
+    let baseline = mean_baseline_mae(&data, &rows, &rows);
+    let names = &data.header.output_names;
+    let (model, base) = (
+        per_muscle(names, &served, None).unwrap(),
+        per_muscle(names, &baseline, None).unwrap(),
+    );
+    let (f, l, v, _) = overall(&model);
+    let (bf, bl, bv, _) = overall(&base);
+    eprintln!(
+        "committed predictor: force {f:.4} length {l:.4} velocity {v:.4} (mean: {bf:.4} {bl:.4} {bv:.4})"
+    );
+    assert!(
+        f < 0.1 && l < 0.015 && v < 0.03,
+        "force {f}, length {l}, velocity {v}"
+    );
+    assert!(f < 0.7 * bf && l < 0.2 * bl && v < 0.5 * bv);
     std::fs::remove_dir_all(&dir).unwrap();
 }
