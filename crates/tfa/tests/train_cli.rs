@@ -152,12 +152,29 @@ fn augmented_training_uses_the_trained_predictor() {
         .output()
         .expect("runs"));
     assert!(run.join("eval/summary.md").exists());
-    // Without a predictor the augmented observation is refused with how to make one.
+    // Without --predictor the thesis config's committed predictor is used.
+    let default_run = dir.join("default");
+    train(&[
+        "--obs",
+        "augmented",
+        "--iterations",
+        "1",
+        "--out",
+        default_run.to_str().expect("utf-8"),
+    ]);
+    let config = std::fs::read_to_string(default_run.join("config.toml")).expect("config");
+    assert!(
+        config.contains("models/predictor/tfa_amputee_3x512_tanh.bin"),
+        "{config}"
+    );
+    // A missing predictor file is refused, naming it.
     let output = tfa()
         .args([
             "train",
             "--obs",
             "augmented",
+            "--predictor",
+            dir.join("missing.bin").to_str().expect("utf-8"),
             "--iterations",
             "1",
             "--out",
@@ -167,7 +184,7 @@ fn augmented_training_uses_the_trained_predictor() {
         .expect("runs");
     assert!(!output.status.success());
     assert!(
-        String::from_utf8_lossy(&output.stderr).contains("predict-muscles"),
+        String::from_utf8_lossy(&output.stderr).contains("missing.bin"),
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );

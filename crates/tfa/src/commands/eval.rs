@@ -184,22 +184,28 @@ fn load_predictor(
     path: Option<&Path>,
 ) -> anyhow::Result<Option<Arc<dyn MusclePredictor>>> {
     use super::train::ObsLayout;
+    if run.config.obs != ObsLayout::Augmented {
+        // The config's `predictor` is ignored (the thesis config names one for every layout); an
+        // explicit --predictor is a mistake worth saying.
+        if let Some(path) = path {
+            bail!(
+                "--predictor {}: the run's observation is {:?}, which takes no muscle predictor",
+                path.display(),
+                run.config.obs
+            );
+        }
+        return Ok(None);
+    }
     // Default: the predictor the run was trained with (its config.toml).
-    let path = path.or(run.config.predictor.as_deref());
-    match (run.config.obs, path) {
-        (ObsLayout::Augmented, None) => bail!(
+    match path.or(run.config.predictor.as_deref()) {
+        None => bail!(
             "{}: obs = augmented needs the muscle predictor it was trained with (--predictor FILE)",
             run.dir.join("config.toml").display()
         ),
-        (ObsLayout::Augmented, Some(path)) => Ok(Some(
+        Some(path) => Ok(Some(
             muscle_predictor::Predictor::load_for_env(path)
                 .with_context(|| format!("--predictor {}", path.display()))?,
         )),
-        (_, None) => Ok(None),
-        (obs, Some(path)) => bail!(
-            "--predictor {}: the run's observation is {obs:?}, which takes no muscle predictor",
-            path.display()
-        ),
     }
 }
 

@@ -93,7 +93,7 @@ pub struct TrainOverrides {
     /// Checkpoint interval (iterations).
     pub checkpoint_every: Option<u64>,
     /// Muscle-predictor file used by the `augmented` points (`tfa predict-muscles train` writes
-    /// `<out>/predictor.bin`); the other points take none.
+    /// `<out>/predictor.bin`; default: the base configuration's); the other points read none.
     pub predictor: Option<PathBuf>,
 }
 
@@ -221,10 +221,11 @@ pub fn points(spec: &ExperimentSpec, base: &TrainConfig) -> anyhow::Result<Vec<P
                     p.minibatch_size = t.minibatch.unwrap_or(p.minibatch_size);
                     p.hidden_layers = t.layers.unwrap_or(p.hidden_layers);
                     c.checkpoint_every = t.checkpoint_every.unwrap_or(c.checkpoint_every);
-                    c.predictor = match o {
-                        ObsLayout::Augmented => t.predictor.clone().or(c.predictor),
-                        _ => None,
-                    };
+                    // The base config's predictor (the thesis config names one) is read only by
+                    // `augmented` points; [train] predictor replaces it for them.
+                    if o == ObsLayout::Augmented {
+                        c.predictor = t.predictor.clone().or(c.predictor);
+                    }
                     let name = format!("{}-k{k}-h{h}-s{seed}", obs_name(o));
                     c.ppo
                         .validate()

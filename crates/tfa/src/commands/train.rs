@@ -239,8 +239,9 @@ impl GaitAdapter {
             ObsLayout::Reduced => gait_env::ObsLayout::Reduced,
             ObsLayout::Augmented => gait_env::ObsLayout::Augmented,
         };
-        // Without a predictor file, `augmented` fails here with how to make one.
-        let predictor = match predictor {
+        // Read only for `augmented` (the thesis config names one for every layout); without a
+        // predictor file, `augmented` fails in `EnvSpec::load` with how to make one.
+        let predictor = match predictor.filter(|_| obs == ObsLayout::Augmented) {
             Some(path) => Some(
                 muscle_predictor::Predictor::load_for_env(path)
                     .with_context(|| format!("loading the muscle predictor {}", path.display()))?,
