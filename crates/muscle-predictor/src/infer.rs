@@ -65,11 +65,40 @@ enum Packing {
     /// [`ROW_GROUP`], their blocks interleaved (group, then block, then row), so a kernel evaluating a
     /// group reads one sequential stream; rows past the last full group follow one after another.
     /// Columns past the last full block are not packed (read from `weight`).
-    Rows(Vec<u32>),
+    Rows(Entries),
     /// Column-major blocks (layers widening their input, like the first): per input `i` and per
     /// block of 32 outputs `o`, 16 entries `w[o + 16 + j][i] << 16 | w[o + j][i]`. Outputs past the
     /// last full block are not packed (read from `weight`).
-    Columns(Vec<u32>),
+    Columns(Entries),
+}
+
+/// One 64-byte cache line of packed entries (a whole 32-weight block).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+struct Line([u32; 16]);
+
+/// Packed entries on cache-line boundaries, so no 64-byte vector load straddles two lines.
+#[derive(Debug, Clone, PartialEq)]
+struct Entries(Vec<Line>);
+
+impl Entries {
+    /// Takes whole blocks of 16 entries.
+    fn from_blocks(entries: &[u32]) -> Entries {
+        let lines = entries.chunks_exact(16);
+        assert!(lines.remainder().is_empty(), "whole blocks");
+        Entries(
+            lines
+                .map(|c| Line(c.try_into().unwrap_or([0; 16])))
+                .collect(),
+        )
+    }
+
+    /// The entries in order.
+    fn as_slice(&self) -> &[u32] {
+        // SAFETY: `Line` is `repr(C)` around `[u32; 16]` with no padding (64 bytes, 64-aligned),
+        // so the lines are a contiguous array of 16·len `u32`s.
+        unsafe { std::slice::from_raw_parts(self.0.as_ptr().cast::<u32>(), self.0.len() * 16) }
+    }
 }
 
 /// Columns per packed block (see [`Packing`]).
@@ -210,7 +239,7 @@ impl FoldedMlp {
     fn forward_avx2(&self, input: &[f32], out: &mut [f32], a: &mut [f32], b: &mut [f32]) {
         self.forward_with(input, out, a, b, |d, x, y| match &d.packed {
             // SAFETY: this function runs only where AVX2 and FMA are present.
-            Packing::Rows(p) => unsafe { simd::dense_packed_avx2(p, d, x, y) },
+            Packing::Rows(p) => unsafe { simd::dense_packed_avx2(p.as_slice(), d, x, y) },
             // Column-packed layers are the small first ones; AVX2 evaluates them by rows.
             Packing::Columns(_) => dense_rows(d, x, y, dot_fma),
         });
@@ -222,8 +251,10 @@ impl FoldedMlp {
     fn forward_avx512(&self, input: &[f32], out: &mut [f32], a: &mut [f32], b: &mut [f32]) {
         self.forward_with(input, out, a, b, |d, x, y| match &d.packed {
             // SAFETY (both): this function runs only where AVX-512F is present.
-            Packing::Rows(p) => unsafe { simd::dense_packed_avx512(p, d, x, y) },
-            Packing::Columns(p) => unsafe { simd::dense_packed_columns_avx512(p, d, x, y) },
+            Packing::Rows(p) => unsafe { simd::dense_packed_avx512(p.as_slice(), d, x, y) },
+            Packing::Columns(p) => unsafe {
+                simd::dense_packed_columns_avx512(p.as_slice(), d, x, y)
+            },
         });
     }
 
@@ -277,7 +308,7 @@ fn pack(d: &Dense) -> Dense32 {
                 packed.extend((0..PACK / 2).map(|j| w(o + PACK / 2 + j, i) << 16 | w(o + j, i)));
             }
         }
-        Packing::Columns(packed)
+        Packing::Columns(Entries::from_blocks(&packed))
     } else {
         let mut push_block = |row: usize, c: usize| {
             packed.extend((0..PACK / 2).map(|j| w(row, c + PACK / 2 + j) << 16 | w(row, c + j)));
@@ -293,7 +324,7 @@ fn pack(d: &Dense) -> Dense32 {
                 push_block(row, c);
             }
         }
-        Packing::Rows(packed)
+        Packing::Rows(Entries::from_blocks(&packed))
     };
     Dense32 {
         inputs: n,
