@@ -117,6 +117,32 @@ enum Isa {
     Avx512,
 }
 
+/// A scratch buffer of [`FoldedMlp::forward`] on cache-line boundaries (the kernels load 64-byte
+/// vectors of the activations).
+#[derive(Debug, Clone)]
+pub struct ScratchBuffer(Vec<LineF32>);
+
+/// 16 f32 on one 64-byte cache line.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct LineF32([f32; 16]);
+
+impl ScratchBuffer {
+    /// A zeroed buffer of at least `len` values.
+    pub fn new(len: usize) -> ScratchBuffer {
+        ScratchBuffer(vec![LineF32([0.0; 16]); len.div_ceil(16)])
+    }
+
+    /// The values.
+    pub fn as_mut_slice(&mut self) -> &mut [f32] {
+        // SAFETY: `LineF32` is `repr(C)` around `[f32; 16]` with no padding, so the lines are a
+        // contiguous array of 16·len `f32`s.
+        unsafe {
+            std::slice::from_raw_parts_mut(self.0.as_mut_ptr().cast::<f32>(), self.0.len() * 16)
+        }
+    }
+}
+
 /// The folded network.
 ///
 /// Every weight is stored in bfloat16, with inputs, activations and sums in f32. Why: one

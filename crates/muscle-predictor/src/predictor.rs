@@ -19,7 +19,7 @@ use nn::{Archive, ArchiveWriter, Mlp};
 
 use crate::arch::Arch;
 use crate::error::PredictorError;
-use crate::infer::FoldedMlp;
+use crate::infer::{FoldedMlp, ScratchBuffer};
 use crate::split::Standardizer;
 
 /// Version of the predictor records (inside the nn archive, which has its own version).
@@ -28,8 +28,8 @@ pub const PREDICTOR_VERSION: u64 = 1;
 /// Preallocated buffers of one inference.
 #[derive(Debug)]
 struct Scratch {
-    a: Vec<f32>,
-    b: Vec<f32>,
+    a: ScratchBuffer,
+    b: ScratchBuffer,
 }
 
 /// A trained muscle predictor.
@@ -90,8 +90,8 @@ impl Predictor {
         let scratch = (0..slots)
             .map(|_| {
                 Mutex::new(Scratch {
-                    a: vec![0.0; folded.scratch_len()],
-                    b: vec![0.0; folded.scratch_len()],
+                    a: ScratchBuffer::new(folded.scratch_len()),
+                    b: ScratchBuffer::new(folded.scratch_len()),
                 })
             })
             .collect();
@@ -134,7 +134,10 @@ impl Predictor {
     /// Predicts one sample: `input` (raw, unstandardised) → `out`. Panics if the lengths differ from
     /// the network's (a programming error; gait-env checks the shapes when it is built).
     pub fn predict_one(&self, input: &[f32], out: &mut [f32]) {
-        let mut run = |s: &mut Scratch| self.folded.forward(input, out, &mut s.a, &mut s.b);
+        let mut run = |s: &mut Scratch| {
+            let (a, b) = (s.a.as_mut_slice(), s.b.as_mut_slice());
+            self.folded.forward(input, out, a, b)
+        };
         for slot in &self.scratch {
             match slot.try_lock() {
                 Ok(mut s) => return run(&mut s),
