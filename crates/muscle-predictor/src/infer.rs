@@ -148,8 +148,8 @@ impl ScratchBuffer {
 /// Every weight is stored in bfloat16, with inputs, activations and sums in f32. Why: one
 /// prediction reads every weight once, and the 3×512 network's 2.3 MB of f32 weights do not fit a
 /// core's L2 cache, so the pass ran at L3 bandwidth (81 µs; issue 6 asks ≤ 20 µs). In 16 bits they
-/// take half the bytes and stay cached (the pass is then bound by L2 bandwidth: ≈ 20 µs on the
-/// 2-core Xeon VM). bfloat16 rather than IEEE binary16 because widening it is a shift or a mask (no
+/// take half the bytes and stay cached (the pass is then bound by L2 bandwidth: 17 µs on the 2-core
+/// Xeon VM, with every packed block and scratch buffer on cache lines). bfloat16 rather than IEEE binary16 because widening it is a shift or a mask (no
 /// conversion instruction) and because it keeps f32's exponent range, which the folded input
 /// standardisation needs. The rounding (relative ≤ 2⁻⁹ per weight)
 /// changes predictions by ≈ 1e-3 of their scale, small against the predictor's own error (test MAE
