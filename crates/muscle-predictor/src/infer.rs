@@ -59,6 +59,7 @@ struct Dense32 {
 /// bfloat16 weights two per `u32`, `hi << 16 | lo`, arranged so that shifting or masking a vector
 /// of entries yields the f32 weights of two contiguous ranges.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // read by the x86-64 kernels only
 enum Packing {
     /// Row-major blocks (layers with at least as many inputs as outputs): per row and per block of
     /// 32 columns `c`, 16 entries `w[c + 16 + j] << 16 | w[c + j]`. Rows are stored in groups of
@@ -81,6 +82,7 @@ struct Line([u32; 16]);
 #[derive(Debug, Clone, PartialEq)]
 struct Entries(Vec<Line>);
 
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // read by the x86-64 kernels only
 impl Entries {
     /// Takes whole blocks of 16 entries.
     fn from_blocks(entries: &[u32]) -> Entries {
@@ -108,6 +110,7 @@ const ROW_GROUP: usize = 4;
 
 /// The instruction set the forward pass was compiled for, detected at run time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // only x86-64 has SIMD kernels
 enum Isa {
     /// Plain Rust (auto-vectorised for the build target).
     Portable,
