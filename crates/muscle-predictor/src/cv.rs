@@ -26,7 +26,7 @@ use crate::arch::Arch;
 use crate::config::PredictorConfig;
 use crate::dataset::Dataset;
 use crate::error::PredictorError;
-use crate::fit::{Problem, fit};
+use crate::fit::{Problem, fit, fnv1a};
 use crate::split::{Standardizer, k_folds, train_test_split};
 
 /// Seed stream label of the train/test split.
@@ -108,11 +108,7 @@ pub fn mean_sd(v: &[f64]) -> (f64, f64) {
 
 /// FNV-1a of the spec string: a stable per-architecture seed label.
 fn arch_label(arch: &Arch) -> u64 {
-    arch.to_string()
-        .bytes()
-        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-            (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-        })
+    fnv1a(arch.to_string().bytes().map(u64::from))
 }
 
 /// The result file of `arch` under `out`.

@@ -64,6 +64,45 @@ struct FitState {
     stopped: bool,
 }
 
+/// FNV-1a (Fowler–Noll–Vo), one `u64` item per step: a stable hash for seed labels and
+/// fingerprints.
+pub(crate) fn fnv1a(items: impl IntoIterator<Item = u64>) -> u64 {
+    items.into_iter().fold(0xcbf2_9ce4_8422_2325u64, |h, x| {
+        (h ^ x).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// Per-column sums of absolute errors (accumulated in f64), the one MAE accumulator of the crate.
+#[derive(Debug, Clone)]
+pub struct AbsErrorSums {
+    sum: Vec<f64>,
+    rows: usize,
+}
+
+impl AbsErrorSums {
+    /// Empty sums over `cols` columns.
+    pub fn new(cols: usize) -> AbsErrorSums {
+        AbsErrorSums {
+            sum: vec![0.0; cols],
+            rows: 0,
+        }
+    }
+
+    /// Adds `|prediction − target|` of one row.
+    pub fn add_row(&mut self, prediction: &[f32], target: &[f32]) {
+        for ((s, &p), &t) in self.sum.iter_mut().zip(prediction).zip(target) {
+            *s += (p - t).abs() as f64;
+        }
+        self.rows += 1;
+    }
+
+    /// Mean absolute error per column (0 without rows).
+    pub fn mae(&self) -> Vec<f64> {
+        let n = self.rows.max(1) as f64;
+        self.sum.iter().map(|s| s / n).collect()
+    }
+}
+
 /// What a checkpoint must match to be resumed: the network spec, rows, fit settings and seed.
 fn fingerprint(
     spec: &MlpSpec,
@@ -72,13 +111,8 @@ fn fingerprint(
     config: &FitConfig,
     seed: u64,
 ) -> String {
-    // FNV-1a over the row indices: cheap, and any other split or subset changes it.
-    let rows = train
-        .iter()
-        .chain(validation)
-        .fold(0xcbf2_9ce4_8422_2325u64, |h, &r| {
-            (h ^ r as u64).wrapping_mul(0x0000_0100_0000_01b3)
-        });
+    // A hash of the row indices: cheap, and any other split or subset changes it.
+    let rows = fnv1a(train.iter().chain(validation).map(|&r| r as u64));
     format!(
         "spec {spec:?}; data {}x{} -> {}; rows {} + {} (hash {rows:016x}); lr {} batch {} patience {} dropout {}; seed {seed}",
         problem.inputs.rows(),
@@ -174,7 +208,7 @@ fn load_checkpoint(
 /// Mean absolute error per output column of `mlp` on `rows` (eval mode), accumulated in f64.
 pub fn column_mae(mlp: &Mlp, problem: Problem<'_>, rows: &[usize]) -> Vec<f64> {
     let cols = problem.targets.cols();
-    let mut sum = vec![0.0f64; cols];
+    let mut sums = AbsErrorSums::new(cols);
     let (mut xb, mut yb, mut cache) = (
         Matrix::default(),
         Matrix::default(),
@@ -190,13 +224,10 @@ pub fn column_mae(mlp: &Mlp, problem: Problem<'_>, rows: &[usize]) -> Vec<f64> {
             .chunks_exact(cols)
             .zip(yb.as_slice().chunks_exact(cols))
         {
-            for ((s, &p), &t) in sum.iter_mut().zip(p).zip(t) {
-                *s += (p - t).abs() as f64;
-            }
+            sums.add_row(p, t);
         }
     }
-    let n = rows.len().max(1) as f64;
-    sum.iter().map(|s| s / n).collect()
+    sums.mae()
 }
 
 /// Mean of [`column_mae`] over all outputs.

@@ -73,33 +73,43 @@ enum Packing {
     Columns(Entries),
 }
 
-/// One 64-byte cache line of packed entries (a whole 32-weight block).
+/// 16 four-byte values on one 64-byte cache line.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]
-struct Line([u32; 16]);
+struct Line<T>([T; 16]);
 
-/// Packed entries on cache-line boundaries, so no 64-byte vector load straddles two lines.
+/// Values on cache-line boundaries, so no 64-byte vector load straddles two lines: the packed
+/// weights (`u32` entries, a whole 32-weight block per line) and the activation scratch (`f32`).
 #[derive(Debug, Clone, PartialEq)]
-struct Entries(Vec<Line>);
+struct Lines<T>(Vec<Line<T>>);
 
-#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // read by the x86-64 kernels only
-impl Entries {
-    /// Takes whole blocks of 16 entries.
-    fn from_blocks(entries: &[u32]) -> Entries {
-        let lines = entries.chunks_exact(16);
-        assert!(lines.remainder().is_empty(), "whole blocks");
-        Entries(
-            lines
-                .map(|c| Line(c.try_into().unwrap_or([0; 16])))
-                .collect(),
-        )
+/// Packed bfloat16 entries (see [`Packing`]).
+type Entries = Lines<u32>;
+
+impl<T: Copy + Default> Lines<T> {
+    /// `values` padded with `T::default()` to whole lines.
+    fn from_values(values: &[T]) -> Lines<T> {
+        let mut lines = vec![Line([T::default(); 16]); values.len().div_ceil(16)];
+        for (line, chunk) in lines.iter_mut().zip(values.chunks(16)) {
+            line.0[..chunk.len()].copy_from_slice(chunk);
+        }
+        Lines(lines)
     }
 
-    /// The entries in order.
-    fn as_slice(&self) -> &[u32] {
-        // SAFETY: `Line` is `repr(C)` around `[u32; 16]` with no padding (64 bytes, 64-aligned),
-        // so the lines are a contiguous array of 16·len `u32`s.
-        unsafe { std::slice::from_raw_parts(self.0.as_ptr().cast::<u32>(), self.0.len() * 16) }
+    /// The values in order (including the padding).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // read by the x86-64 kernels only
+    fn as_slice(&self) -> &[T] {
+        // SAFETY: `Line<T>` is `repr(C)` around `[T; 16]`; for the 4-byte `T` used here it has no
+        // padding (64 bytes, 64-aligned), so the lines are a contiguous array of 16·len `T`s.
+        unsafe { std::slice::from_raw_parts(self.0.as_ptr().cast::<T>(), self.0.len() * 16) }
+    }
+
+    /// [`Lines::as_slice`], mutable.
+    fn as_mut_slice(&mut self) -> &mut [T] {
+        // SAFETY: as in `as_slice`.
+        unsafe {
+            std::slice::from_raw_parts_mut(self.0.as_mut_ptr().cast::<T>(), self.0.len() * 16)
+        }
     }
 }
 
@@ -123,26 +133,17 @@ enum Isa {
 /// A scratch buffer of [`FoldedMlp::forward`] on cache-line boundaries (the kernels load 64-byte
 /// vectors of the activations).
 #[derive(Debug, Clone)]
-pub struct ScratchBuffer(Vec<LineF32>);
-
-/// 16 f32 on one 64-byte cache line.
-#[derive(Debug, Clone, Copy)]
-#[repr(C, align(64))]
-struct LineF32([f32; 16]);
+pub struct ScratchBuffer(Lines<f32>);
 
 impl ScratchBuffer {
     /// A zeroed buffer of at least `len` values.
     pub fn new(len: usize) -> ScratchBuffer {
-        ScratchBuffer(vec![LineF32([0.0; 16]); len.div_ceil(16)])
+        ScratchBuffer(Lines::from_values(&vec![0.0; len]))
     }
 
     /// The values.
     pub fn as_mut_slice(&mut self) -> &mut [f32] {
-        // SAFETY: `LineF32` is `repr(C)` around `[f32; 16]` with no padding, so the lines are a
-        // contiguous array of 16·len `f32`s.
-        unsafe {
-            std::slice::from_raw_parts_mut(self.0.as_mut_ptr().cast::<f32>(), self.0.len() * 16)
-        }
+        self.0.as_mut_slice()
     }
 }
 
@@ -337,7 +338,7 @@ fn pack(d: &Dense) -> Dense32 {
                 packed.extend((0..PACK / 2).map(|j| w(o + PACK / 2 + j, i) << 16 | w(o + j, i)));
             }
         }
-        Packing::Columns(Entries::from_blocks(&packed))
+        Packing::Columns(Entries::from_values(&packed))
     } else {
         let mut push_block = |row: usize, c: usize| {
             packed.extend((0..PACK / 2).map(|j| w(row, c + PACK / 2 + j) << 16 | w(row, c + j)));
@@ -353,7 +354,7 @@ fn pack(d: &Dense) -> Dense32 {
                 push_block(row, c);
             }
         }
-        Packing::Rows(Entries::from_blocks(&packed))
+        Packing::Rows(Entries::from_values(&packed))
     };
     Dense32 {
         inputs: n,
@@ -396,6 +397,14 @@ mod simd {
     /// `u32` entries of a packed block.
     const ENTRIES: usize = PACK / 2;
 
+    /// The first row of each unit the row kernels evaluate, and whether it is a whole
+    /// [`ROW_GROUP`] (else a single row past the last group).
+    fn row_blocks(d: &Dense32) -> impl Iterator<Item = (usize, bool)> {
+        let grouped = d.outputs / ROW_GROUP * ROW_GROUP;
+        let groups = (0..grouped).step_by(ROW_GROUP).map(|r| (r, true));
+        groups.chain((grouped..d.outputs).map(|r| (r, false)))
+    }
+
     /// Where row `row`'s packed blocks start and the step from one block to the next.
     fn row_stream(d: &Dense32, row: usize) -> (usize, usize) {
         let blocks = d.inputs / PACK;
@@ -423,14 +432,15 @@ mod simd {
         y: &mut [f32],
     ) {
         check_packed(packed, d, x, y);
-        let grouped = d.outputs / ROW_GROUP * ROW_GROUP;
-        for r in (0..grouped).step_by(ROW_GROUP) {
-            // SAFETY: rows r .. r + ROW_GROUP exist; the shapes were checked above.
-            unsafe { packed_rows_avx512::<ROW_GROUP>(packed, d, x, y, r) };
-        }
-        for r in grouped..d.outputs {
-            // SAFETY: as above, one row.
-            unsafe { packed_rows_avx512::<1>(packed, d, x, y, r) };
+        for (r, whole_group) in row_blocks(d) {
+            // SAFETY: the rows exist (`row_blocks`); the shapes were checked above.
+            unsafe {
+                if whole_group {
+                    packed_rows_avx512::<ROW_GROUP>(packed, d, x, y, r)
+                } else {
+                    packed_rows_avx512::<1>(packed, d, x, y, r)
+                }
+            }
         }
     }
 
@@ -567,14 +577,15 @@ mod simd {
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn dense_packed_avx2(packed: &[u32], d: &Dense32, x: &[f32], y: &mut [f32]) {
         check_packed(packed, d, x, y);
-        let grouped = d.outputs / ROW_GROUP * ROW_GROUP;
-        for r in (0..grouped).step_by(ROW_GROUP) {
-            // SAFETY: rows r .. r + ROW_GROUP exist; the shapes were checked above.
-            unsafe { packed_rows_avx2::<ROW_GROUP>(packed, d, x, y, r) };
-        }
-        for r in grouped..d.outputs {
-            // SAFETY: as above, one row.
-            unsafe { packed_rows_avx2::<1>(packed, d, x, y, r) };
+        for (r, whole_group) in row_blocks(d) {
+            // SAFETY: the rows exist (`row_blocks`); the shapes were checked above.
+            unsafe {
+                if whole_group {
+                    packed_rows_avx2::<ROW_GROUP>(packed, d, x, y, r)
+                } else {
+                    packed_rows_avx2::<1>(packed, d, x, y, r)
+                }
+            }
         }
     }
 

@@ -10,7 +10,7 @@ use crate::config::PredictorConfig;
 use crate::cv::SPLIT;
 use crate::dataset::Dataset;
 use crate::error::PredictorError;
-use crate::fit::{EpochStats, FitOutcome, Problem, column_mae, fit_reporting};
+use crate::fit::{AbsErrorSums, EpochStats, FitOutcome, Problem, column_mae, fit_reporting};
 use crate::predictor::Predictor;
 use crate::split::{Standardizer, train_test_split};
 
@@ -103,27 +103,23 @@ pub fn train_final(
 
 /// Per-column MAE on `rows` of the served single-row predictor.
 pub fn served_column_mae(predictor: &Predictor, data: &Dataset, rows: &[usize]) -> Vec<f64> {
-    let mut sum = vec![0.0f64; data.outputs.cols()];
+    let mut sums = AbsErrorSums::new(data.outputs.cols());
     let mut out = vec![0.0f32; data.outputs.cols()];
     for &r in rows {
         predictor.predict_one(data.inputs.row(r), &mut out);
-        for ((s, &p), &t) in sum.iter_mut().zip(&out).zip(data.outputs.row(r)) {
-            *s += (p - t).abs() as f64;
-        }
+        sums.add_row(&out, data.outputs.row(r));
     }
-    sum.iter().map(|s| s / rows.len().max(1) as f64).collect()
+    sums.mae()
 }
 
 /// Per-column MAE on `test` of predicting each column's mean over `train`.
 pub fn mean_baseline_mae(data: &Dataset, train: &[usize], test: &[usize]) -> Vec<f64> {
     let mean = Standardizer::fit(&data.outputs, train).mean;
-    let mut sum = vec![0.0f64; mean.len()];
+    let mut sums = AbsErrorSums::new(mean.len());
     for &r in test {
-        for ((s, &t), &m) in sum.iter_mut().zip(data.outputs.row(r)).zip(&mean) {
-            *s += (t - m).abs() as f64;
-        }
+        sums.add_row(&mean, data.outputs.row(r));
     }
-    sum.iter().map(|s| s / test.len().max(1) as f64).collect()
+    sums.mae()
 }
 
 /// One muscle's test MAEs (normalised units; velocity also in m/s when the scales are known).

@@ -102,59 +102,28 @@ fn early_stopping_restores_the_best_epoch() {
     let dir = temp_dir("fit_resume");
     let checkpoint = dir.join("fit_checkpoint.bin");
     let rows = (&train[..], &val[..]);
-    let first = fit_reporting(
-        &spec,
-        problem,
-        rows,
-        &config,
-        3,
-        3,
-        Some(&checkpoint),
-        &mut |_| {},
-    );
+    // One fit on the checkpoint file: epoch cap, seed, and the epochs it reports.
+    let run = |max_epochs: usize, seed: u64, epochs: &mut Vec<usize>| {
+        let on_epoch = &mut |e: &muscle_predictor::fit::EpochStats| epochs.push(e.epoch);
+        let checkpoint = Some(checkpoint.as_path());
+        fit_reporting(
+            &spec, problem, rows, &config, max_epochs, seed, checkpoint, on_epoch,
+        )
+    };
+    let first = run(3, 3, &mut Vec::new());
     assert_eq!(first.unwrap().train_mae.len(), 3);
     let mut resumed_epochs = Vec::new();
-    let resumed = fit_reporting(
-        &spec,
-        problem,
-        rows,
-        &config,
-        500,
-        3,
-        Some(&checkpoint),
-        &mut |e| resumed_epochs.push(e.epoch),
-    )
-    .unwrap();
+    let resumed = run(500, 3, &mut resumed_epochs).unwrap();
     assert_eq!(resumed_epochs.first(), Some(&3), "continues at epoch 3");
     assert_eq!(resumed.mlp, whole.mlp);
     assert_eq!(resumed.train_mae, whole.train_mae);
     assert_eq!(resumed.validation_mae, whole.validation_mae);
     assert_eq!(resumed.best_epoch, whole.best_epoch);
     // A finished fit's checkpoint reloads without training; another fit's is refused.
-    let mut trained = 0;
-    let reloaded = fit_reporting(
-        &spec,
-        problem,
-        rows,
-        &config,
-        500,
-        3,
-        Some(&checkpoint),
-        &mut |_| trained += 1,
-    )
-    .unwrap();
-    assert_eq!((trained, reloaded.mlp), (0, whole.mlp));
-    let e = fit_reporting(
-        &spec,
-        problem,
-        rows,
-        &config,
-        500,
-        4,
-        Some(&checkpoint),
-        &mut |_| {},
-    )
-    .unwrap_err();
+    let mut trained = Vec::new();
+    let reloaded = run(500, 3, &mut trained).unwrap();
+    assert_eq!((trained.len(), reloaded.mlp), (0, whole.mlp));
+    let e = run(500, 4, &mut Vec::new()).unwrap_err();
     assert!(e.to_string().contains("another fit"), "{e}");
 }
 
