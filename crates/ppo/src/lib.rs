@@ -7,6 +7,7 @@
 //! - [`checkpoint`]: exact save/resume; [`run`]: a run directory (config, metrics.csv,
 //!   checkpoints, learning curve); [`plot`]: the learning-curve PNG.
 //! - [`envs`]: native CartPole-v1 and Pendulum-v1.
+//! - [`export`]: a checkpoint's networks, normaliser and action head as plain data (JSON).
 #![warn(missing_docs)]
 
 pub mod behaviour_cloning;
@@ -14,6 +15,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod env;
 pub mod envs;
+pub mod export;
 pub mod gae;
 pub mod inference;
 pub mod metrics;

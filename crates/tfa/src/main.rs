@@ -26,8 +26,10 @@ enum Command {
     Model(commands::model::ModelArgs),
     /// Run episodes of the thesis environment and print lengths, returns, reward terms and steps/s.
     EnvCheck(commands::env_check::EnvCheckArgs),
-    /// Record episodes to MCAP (Foxglove) and optionally an OpenSim .mot.
+    /// Record episodes to MCAP (Foxglove) and optionally an OpenSim .mot and a per-step CSV.
     Record(commands::record::RecordArgs),
+    /// Export a trained run's policy (networks, normaliser, observation layout, action mapping) as JSON.
+    ExportPolicy(commands::export_policy::ExportPolicyArgs),
     /// Train a PPO policy (defaults: the thesis configuration, configs/thesis.toml).
     Train(commands::train::TrainArgs),
     /// Forward-simulate a model from a motion frame under a controls CSV.
@@ -52,6 +54,7 @@ fn main() {
         Command::Model(args) => commands::model::run(args),
         Command::EnvCheck(args) => commands::env_check::run(args),
         Command::Record(args) => commands::record::run(args),
+        Command::ExportPolicy(args) => commands::export_policy::run(args),
         Command::Train(args) => commands::train::run(args),
         Command::Sim(args) => commands::sim::run(args),
         Command::Bench(args) => commands::bench::run(args),

@@ -1,4 +1,5 @@
-//! Recording episodes: MCAP for Foxglove ([`mcap_file`], [`scene`]) and OpenSim `.mot` ([`MotRecorder`]).
+//! Recording episodes: MCAP for Foxglove ([`mcap_file`], [`scene`]), OpenSim `.mot` ([`MotRecorder`])
+//! and the per-step CSV ([`steps_csv`]).
 //!
 //! [`Recorder`] takes the environment after every reset and step and writes, per instant, one
 //! `foxglove.SceneUpdate` and one state message (see [`mcap_file`] for topics and schemas). Log
@@ -7,6 +8,7 @@
 
 pub mod mcap_file;
 pub mod scene;
+pub mod steps_csv;
 
 use std::path::Path;
 
@@ -17,6 +19,7 @@ use crate::env::{GaitEnv, StepOutcome};
 use crate::error::EnvError;
 pub use mcap_file::{McapRecorder, RecordingCounts, SCENE_TOPIC, STATE_TOPIC};
 pub use scene::{Scene, SceneFrame, scene_update};
+pub use steps_csv::StepsCsv;
 
 /// Collects coordinates (and speeds) per recorded instant and writes an OpenSim `.mot` file that
 /// the OpenSim GUI loads onto the model (`inDegrees=no`, time + every coordinate + `<coordinate>_speed`).

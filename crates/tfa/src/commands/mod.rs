@@ -4,6 +4,7 @@ pub mod bench;
 pub mod env_check;
 pub mod eval;
 pub mod experiment;
+pub mod export_policy;
 pub mod model;
 pub mod muscles;
 pub mod predict_muscles;

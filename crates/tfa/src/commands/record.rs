@@ -1,10 +1,10 @@
 //! `tfa record`: run episodes under a policy and write an MCAP file for Foxglove (3-D scene + plot
-//! channel), optionally an OpenSim `.mot`, and the resolved config (`config.toml`) next to them.
+//! channel), optionally an OpenSim `.mot` and a per-step CSV, and the resolved config (`config.toml`) next to them.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use gait_env::record::Recorder;
+use gait_env::record::{Recorder, StepsCsv};
 use gait_env::rollout::run_episodes;
 use gait_env::{GaitEnv, ObsLayout};
 
@@ -29,6 +29,10 @@ pub struct RecordArgs {
     /// Also write the coordinates as an OpenSim motion file (`.mot`).
     #[arg(long)]
     pub mot: Option<PathBuf>,
+    /// Also write one CSV row per instant: state, applied controls, reward terms, observation
+    /// (columns: `gait_env::record::steps_csv`; `tools/opensim_rollout.py` writes the same).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
     /// Environment config (TOML, every field given).
     #[arg(long, default_value = "configs/env.toml")]
     pub config: PathBuf,
@@ -60,6 +64,13 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             mot.extension().is_some_and(|e| e == "mot"),
             "--mot {}: expected a .mot file",
             mot.display()
+        );
+    }
+    if let Some(csv) = &args.csv {
+        anyhow::ensure!(
+            csv.extension().is_some_and(|e| e == "csv"),
+            "--csv {}: expected a .csv file",
+            csv.display()
         );
     }
     let run = match args.policy.as_str() {
@@ -94,6 +105,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     let config_toml = spec.config().to_toml();
     let mut env = GaitEnv::new(spec.clone(), args.seed);
     let mut recorder = Recorder::create(&args.out, &env, &config_toml, args.mot.is_some())?;
+    let mut steps = args.csv.as_ref().map(|_| StepsCsv::new(&env));
     // How often OpenSim's contact loop would differ from the one simulated (docs/simulator_fidelity.md).
     let mut contact_differs = ContactDifferences::default();
     let stats = run_episodes(
@@ -102,10 +114,16 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         args.episodes,
         |env, episode, outcome| {
             contact_differs.observe(env.sim().data(), outcome.is_some());
+            if let Some(steps) = &mut steps {
+                steps.push(env, episode, outcome);
+            }
             recorder.record(env, episode, outcome)
         },
     )?;
     let counts = recorder.finish(&env, args.mot.as_deref())?;
+    if let (Some(path), Some(steps)) = (&args.csv, &steps) {
+        crate::io::write_atomic(path, steps.text())?;
+    }
     crate::io::write_atomic(&folder.join("config.toml"), &config_toml)?;
     println!(
         "recorded {} episode(s), {} steps: {} ({} scene + {} state messages){}",
@@ -114,10 +132,10 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         args.out.display(),
         counts.scene,
         counts.state,
-        args.mot
-            .as_ref()
-            .map(|m| format!(", {}", m.display()))
-            .unwrap_or_default()
+        [&args.mot, &args.csv]
+            .iter()
+            .filter_map(|p| p.as_ref().map(|p| format!(", {}", p.display())))
+            .collect::<String>()
     );
     println!(
         "contact models (per-sphere vs simbody) differ at {} of {} control steps ({} force evaluations)",
