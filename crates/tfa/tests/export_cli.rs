@@ -1,0 +1,319 @@
+//! `tfa export-policy`: the exported JSON, read by an independent reader (plain f64 forward pass
+//! with an exact tanh, written here from the format in `docs/policy_export.md`, not through tfa's
+//! types), gives the actions `ppo::inference` gives and the controls `tfa record` applied, on the
+//! observations of recorded episodes; bad input is a one-line error.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+use sha2::{Digest, Sha256};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tfa-export-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn tfa(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tfa"))
+        .current_dir(repo())
+        .args(args)
+        .output()
+        .expect("tfa runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = tfa(args);
+    assert!(
+        out.status.success(),
+        "tfa {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The one-line error of a failing command.
+fn fails(args: &[&str]) -> String {
+    let out = tfa(args);
+    assert!(!out.status.success(), "tfa {args:?} succeeded");
+    let err = String::from_utf8_lossy(&out.stderr).trim().to_string();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    err
+}
+
+/// The reader: normaliser, layers, categorical head, straight from the JSON.
+struct Reader {
+    mean: Vec<f64>,
+    var: Vec<f64>,
+    epsilon: f64,
+    clip: f64,
+    layers: Vec<Value>,
+    categories: usize,
+    /// Per actuator: (low, high, category values).
+    actuators: Vec<(f64, f64, Vec<f64>)>,
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+impl Reader {
+    fn new(doc: &Value) -> Reader {
+        let norm = &doc["agent"]["normalizer"];
+        assert_eq!(norm["normalize"], Value::Bool(true));
+        Reader {
+            mean: floats(&norm["mean"]),
+            var: floats(&norm["var"]),
+            epsilon: norm["epsilon"].as_f64().unwrap(),
+            clip: norm["clip"].as_f64().unwrap(),
+            layers: doc["agent"]["policy"]["layers"].as_array().unwrap().clone(),
+            categories: doc["action"]["categories"].as_u64().unwrap() as usize,
+            actuators: doc["action"]["actuators"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|a| {
+                    (
+                        a["low"].as_f64().unwrap(),
+                        a["high"].as_f64().unwrap(),
+                        floats(&a["values"]),
+                    )
+                })
+                .collect(),
+        }
+    }
+
+    /// (applied controls, smallest best-to-runner-up logit gap).
+    fn act(&self, obs: &[f64]) -> (Vec<f64>, f64) {
+        let mut x: Vec<f64> = obs
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let z = ((v - self.mean[i]) / (self.var[i] + self.epsilon).sqrt())
+                    .clamp(-self.clip, self.clip);
+                f64::from(z as f32)
+            })
+            .collect();
+        for layer in &self.layers {
+            x = match layer["kind"].as_str().unwrap() {
+                "linear" => {
+                    let bias = floats(&layer["bias"]);
+                    layer["weight"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .zip(bias)
+                        .map(|(row, b)| {
+                            b + floats(row).iter().zip(&x).map(|(w, v)| w * v).sum::<f64>()
+                        })
+                        .collect()
+                }
+                "tanh" => x.iter().map(|v| v.tanh()).collect(),
+                "relu" => x.iter().map(|v| v.max(0.0)).collect(),
+                other => panic!("layer kind {other}"),
+            };
+        }
+        let k = self.categories;
+        let mut gap = f64::INFINITY;
+        let controls = self
+            .actuators
+            .iter()
+            .enumerate()
+            .map(|(j, (low, high, values))| {
+                let z = &x[j * k..(j + 1) * k];
+                let best = (0..k).fold(0, |b, c| if z[c] > z[b] { c } else { b });
+                for c in (0..k).filter(|&c| c != best) {
+                    gap = gap.min(z[best] - z[c]);
+                }
+                // The environment takes f32 actions; the simulator clamps them to the range.
+                f64::from(values[best] as f32).clamp(*low, *high)
+            })
+            .collect();
+        (controls, gap)
+    }
+}
+
+fn sha256(path: &Path) -> String {
+    Sha256::digest(std::fs::read(path).unwrap())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+#[test]
+fn exported_policy_acts_like_ppo_inference_and_bad_input_is_one_line() {
+    let dir = scratch("roundtrip");
+    let run = dir.join("run");
+    let r = run.to_str().unwrap();
+    ok(&[
+        "train",
+        "--workers",
+        "2",
+        "--steps",
+        "32",
+        "--minibatch",
+        "32",
+        "--hidden",
+        "16",
+        "--iterations",
+        "2",
+        "--out",
+        r,
+    ]);
+    let json = dir.join("policy.json");
+    let j = json.to_str().unwrap();
+    ok(&["export-policy", "--run", r, "--out", j]);
+    assert!(dir.join("policy.json.config.toml").is_file());
+    let csv = dir.join("ep.csv");
+    let mcap = dir.join("ep.mcap");
+    ok(&[
+        "record",
+        "--policy",
+        r,
+        "--deterministic",
+        "--episodes",
+        "3",
+        "--seed",
+        "4",
+        "--out",
+        mcap.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(doc["format"], "tfa-policy");
+    assert_eq!(doc["version"], 1);
+    assert_eq!(doc["run"]["iteration"], 2);
+    assert_eq!(doc["observation"]["layout"], "complete");
+    let entries = doc["observation"]["entries"].as_array().unwrap();
+    let names = gait_env::observation::obs_names();
+    assert_eq!(entries.len(), 91);
+    for (e, (name, unit)) in entries.iter().zip(&names) {
+        assert_eq!(
+            (e["name"].as_str(), e["unit"].as_str()),
+            (Some(name.as_str()), Some(*unit))
+        );
+    }
+    assert_eq!(entries[12]["name"], "grf_r_x");
+    assert_eq!(entries[90]["name"], "iliopsoas_l_fiber_velocity");
+    let checkpoint = &doc["run"]["checkpoint"];
+    assert_eq!(
+        checkpoint["sha256"].as_str().unwrap(),
+        sha256(&run.join("checkpoint.bin"))
+    );
+    for file in doc["environment"]["model"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain([
+            &doc["environment"]["imitation"],
+            &doc["environment"]["opensim_model"],
+        ])
+    {
+        let path = repo().join(file["path"].as_str().unwrap());
+        assert_eq!(file["sha256"].as_str().unwrap(), sha256(&path), "{path:?}");
+    }
+    let value = doc["agent"]["value"]["layers"].as_array().unwrap();
+    assert_eq!(value.last().unwrap()["bias"].as_array().unwrap().len(), 1);
+
+    // The recorded episodes: the observation at row k produced the controls of row k + 1.
+    let reader = Reader::new(&doc);
+    let space = ppo::ActionSpace::new(
+        &reader
+            .actuators
+            .iter()
+            .map(|(l, h, _)| (*l, *h))
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
+    let mut inference =
+        ppo::inference::InferencePolicy::load(&run.join("checkpoint.bin"), space).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let obs_cols: Vec<usize> = names
+        .iter()
+        .map(|(n, _)| col(&format!("obs_{n}")))
+        .collect();
+    let control_cols: Vec<usize> = doc["action"]["actuators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| col(&format!("{}_control", a["name"].as_str().unwrap())))
+        .collect();
+    let (mut checked, mut ties) = (0, 0);
+    let mut theirs = vec![0.0; control_cols.len()];
+    for pair in rows.windows(2) {
+        let (now, next) = (&pair[0], &pair[1]);
+        if next[col("step")] == "0" {
+            continue;
+        }
+        let obs: Vec<f64> = obs_cols.iter().map(|&c| now[c].parse().unwrap()).collect();
+        let applied: Vec<f64> = control_cols
+            .iter()
+            .map(|&c| next[c].parse().unwrap())
+            .collect();
+        inference.act(&obs, None, &mut theirs);
+        let tfa_applied: Vec<f64> = theirs
+            .iter()
+            .zip(&reader.actuators)
+            .map(|(a, (l, h, _))| f64::from(*a as f32).clamp(*l, *h))
+            .collect();
+        assert_eq!(tfa_applied, applied, "ppo::inference vs the recording");
+        let (ours, gap) = reader.act(&obs);
+        // tfa's tanh is within 1e-6 of the exact one: a closer runner-up may flip.
+        if gap < 1e-5 {
+            ties += 1;
+            continue;
+        }
+        assert_eq!(ours, applied, "reader vs the recording (gap {gap:e})");
+        checked += 1;
+    }
+    eprintln!(
+        "{checked} recorded steps: the reader's controls are the recorded ones; {ties} near-ties"
+    );
+    assert!(
+        checked >= 50 && ties * 20 <= checked,
+        "{checked} checked, {ties} ties"
+    );
+
+    // Bad input: one line naming what is wrong.
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let e = fails(&[
+        "export-policy",
+        "--run",
+        empty.to_str().unwrap(),
+        "--out",
+        j,
+    ]);
+    assert!(e.contains("no checkpoint"), "{e}");
+    let broken = dir.join("broken");
+    std::fs::create_dir_all(&broken).unwrap();
+    std::fs::copy(run.join("config.toml"), broken.join("config.toml")).unwrap();
+    std::fs::write(broken.join("checkpoint.bin"), b"not a checkpoint").unwrap();
+    let e = fails(&[
+        "export-policy",
+        "--run",
+        broken.to_str().unwrap(),
+        "--out",
+        j,
+    ]);
+    assert!(e.contains("checkpoint.bin"), "{e}");
+    let e = fails(&["export-policy", "--run", r, "--out", "policy.txt"]);
+    assert!(e.contains("expected a .json file"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
