@@ -377,7 +377,8 @@ def check_main(args) -> int:
         if now["episode"] != nxt["episode"] or nxt["step"] == "0":
             continue
         where = f"{args.steps}:{k + 2}"
-        obs = [obsmod.number(now, c, where) for c in obs_cols]
+        # f32 observations as shortest decimals: read as f32, then widen (not as f64 decimals).
+        obs = [float(np.float32(obsmod.number(now, c, where))) for c in obs_cols]
         ours, gap = policy.act(obs)
         theirs = [obsmod.number(nxt, c, f"{args.steps}:{k + 3}") for c in controls]
         if gap < TIE_GAP:

@@ -261,7 +261,11 @@ fn exported_policy_acts_like_ppo_inference_and_bad_input_is_one_line() {
         if next[col("step")] == "0" {
             continue;
         }
-        let obs: Vec<f64> = obs_cols.iter().map(|&c| now[c].parse().unwrap()).collect();
+        // The CSV holds the f32 observation's shortest decimal: read it as f32, then widen.
+        let obs: Vec<f64> = obs_cols
+            .iter()
+            .map(|&c| f64::from(now[c].parse::<f32>().unwrap()))
+            .collect();
         let applied: Vec<f64> = control_cols
             .iter()
             .map(|&c| next[c].parse().unwrap())
