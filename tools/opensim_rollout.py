@@ -189,8 +189,8 @@ def steps_header(sim: fwd.Sim, policy: Policy) -> list[str]:
 class Episode:
     """One OpenSim episode of the thesis environment."""
 
-    def __init__(self, osim, policy: Policy):
-        self.osim, self.policy = osim, policy
+    def __init__(self, osim, policy: Policy, accuracy: float):
+        self.osim, self.policy, self.accuracy = osim, policy, accuracy
         self.sim, _, _ = fwd.build(osim, "contact")
         self.data = load_imitation_data(REPO_ROOT / policy.env["imitation"], self.sim.coords)
         episode = policy.env["episode"]
@@ -242,7 +242,7 @@ class Episode:
         sim.model.equilibrateMuscles(state)
         self.manager = self.osim.Manager(sim.model)
         self.manager.setIntegratorMethod(self.osim.Manager.IntegratorMethod_RungeKuttaMerson)
-        self.manager.setIntegratorAccuracy(INTEGRATOR_ACCURACY)
+        self.manager.setIntegratorAccuracy(self.accuracy)
         self.manager.initialize(state)
         self.state = state
         self.steps = 0
@@ -329,7 +329,7 @@ def run_main(args) -> int:
     osim = import_opensim()
     policy = Policy(args.policy)
     policy.verify_files()
-    episode = Episode(osim, policy)
+    episode = Episode(osim, policy, args.accuracy)
     header = steps_header(episode.sim, policy)
     obs = episode.reset()
     rows = [episode.row("reset", None, obs)]
@@ -357,7 +357,7 @@ def run_main(args) -> int:
     write_text(args.csv.with_name(args.csv.name + ".config.toml"),
                policy.doc["environment"]["config_toml"]
                + f"\n# tools/opensim_rollout.py\n[opensim]\nintegrator = \"RungeKuttaMerson\"\n"
-               f"integrator_accuracy = {INTEGRATOR_ACCURACY}\npolicy = \"{args.policy}\"\n")
+               f"integrator_accuracy = {args.accuracy}\npolicy = \"{args.policy}\"\n")
     print(f"OpenSim episode: length {episode.steps}, return {total:.4f}, {status}; "
           f"{ties} step(s) with a logit near-tie (< {TIE_GAP}); {args.csv}")
     return 0
@@ -400,6 +400,8 @@ def main(argv: list[str]) -> int:
     run.add_argument("--csv", type=Path, required=True, help="per-step CSV (tfa record --csv columns)")
     run.add_argument("--mot", type=Path, help="OpenSim motion file of the episode")
     run.add_argument("--steps", type=int, default=0, help="stop after this many steps (0: the episode limit)")
+    run.add_argument("--accuracy", type=float, default=INTEGRATOR_ACCURACY,
+                     help=f"integrator accuracy (default {INTEGRATOR_ACCURACY}, the thesis environment's)")
     check = sub.add_parser("check", help="numpy actions against a `tfa record --csv` file")
     check.add_argument("--policy", type=Path, required=True)
     check.add_argument("--steps", type=Path, required=True)
