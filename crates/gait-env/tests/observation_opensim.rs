@@ -8,7 +8,7 @@
 //!
 //! Tolerance: |tfa − OpenSim| ≤ 1e-6·|OpenSim| + 1e-9 (the floor in the entry's SI unit, for values
 //! at or near 0 such as an unloaded foot's force). tfa's observation is f32, so its rounding alone is
-//! up to 6e-8 relative; measured worst: 1.1e-7 relative (see `docs/policy_export.md`).
+//! up to 6e-8 relative; measured worst: 5.8e-8 relative (see `docs/policy_export.md`).
 
 mod common;
 
