@@ -21,7 +21,8 @@ their defaults, fibre lengths at equilibrium (``equilibrateMuscles``), actuator 
 controls at their defaults.
 
 ``check``: the numpy forward pass on the observations of a ``tfa record --csv`` file must give the
-controls tfa applied at the next step (the independent-reader check of the export).
+controls tfa applied at the next step (the independent-reader check of the export), and this
+script's reward terms, recomputed from each recorded state, must equal tfa's.
 
 Only the thesis model and the ``complete`` / ``reduced`` observations are supported (an
 ``augmented`` policy needs tfa's muscle predictor, which is not exported).
@@ -166,6 +167,26 @@ class Policy:
             raise FixtureError(f"{self.path}: only the thesis model {fwd.MODEL_FILE} is supported")
 
 
+def reward_terms(data, weights: dict, origin, q: dict, qdot: dict, controls, frame: int) -> dict:
+    """gait_env::reward::reward_terms (thesis Eq. 3.4-3.8) against imitation ``frame``: pelvis
+    position (shifted by ``origin``), the 8 tracked angles and speeds, the applied controls."""
+    d, w = data, weights
+    target = (
+        d.values["pelvis_tx"][frame] - origin[0],
+        d.values["pelvis_ty"][frame],
+        d.values["pelvis_tz"][frame] - origin[1],
+    )
+    pelvis = (q["pelvis_tx"], q["pelvis_ty"], q["pelvis_tz"])
+    goal = math.exp(-sum((a - b) ** 2 for a, b in zip(pelvis, target)))
+    position = math.exp(-sum((q[c] - d.values[c][frame]) ** 2 for c in IMITATION_COORDINATES))
+    velocity = math.exp(-sum((qdot[c] - d.speeds[c][frame]) ** 2 for c in IMITATION_COORDINATES))
+    imitation = w["position_weight"] * position + w["velocity_weight"] * velocity
+    effort = w["effort_weight"] * sum(u * u for u in controls)
+    total = w["goal_weight"] * goal + w["imitation_weight"] * imitation - effort
+    return {"reward": total, "r_goal": goal, "r_position": position, "r_velocity": velocity,
+            "r_imitation": imitation, "p_effort": effort}  # fmt: skip
+
+
 def fmt_number(x: float) -> str:
     """Shortest round-trip decimal (the CSV's numbers; empty never)."""
     return repr(float(x))
@@ -274,22 +295,8 @@ class Episode:
         return "running", terms
 
     def reward_terms(self, q: dict, qdot: dict, frame: int) -> dict:
-        """gait_env::reward::reward_terms (thesis Eq. 3.4-3.8)."""
-        d, w = self.data, self.reward
-        target = (
-            d.values["pelvis_tx"][frame] - self.origin[0],
-            d.values["pelvis_ty"][frame],
-            d.values["pelvis_tz"][frame] - self.origin[1],
-        )
-        pelvis = (q["pelvis_tx"], q["pelvis_ty"], q["pelvis_tz"])
-        goal = math.exp(-sum((a - b) ** 2 for a, b in zip(pelvis, target)))
-        position = math.exp(-sum((q[c] - d.values[c][frame]) ** 2 for c in IMITATION_COORDINATES))
-        velocity = math.exp(-sum((qdot[c] - d.speeds[c][frame]) ** 2 for c in IMITATION_COORDINATES))
-        imitation = w["position_weight"] * position + w["velocity_weight"] * velocity
-        effort = w["effort_weight"] * sum(u * u for u in self.controls)
-        total = w["goal_weight"] * goal + w["imitation_weight"] * imitation - effort
-        return {"reward": total, "r_goal": goal, "r_position": position, "r_velocity": velocity,
-                "r_imitation": imitation, "p_effort": effort}  # fmt: skip
+        """The reward terms of the current state against imitation ``frame``."""
+        return reward_terms(self.data, self.reward, self.origin, q, qdot, self.controls, frame)
 
     def row(self, status: str, terms: dict | None, obs: list[float]) -> list[str]:
         """One CSV row of the current state."""
@@ -388,8 +395,41 @@ def check_main(args) -> int:
             if a != b:
                 raise FixtureError(f"{where}: {name}: numpy policy gives {a!r}, tfa applied {b!r}")
         checked += 1
-    print(f"{checked} steps: numpy actions equal tfa's; {ties} near-tie step(s) skipped")
+    rewards = check_rewards(policy, args.steps, rows)
+    print(f"{checked} steps: numpy actions equal tfa's; {ties} near-tie step(s) skipped; "
+          f"reward terms of {rewards} steps equal tfa's")
     return 0
+
+
+def check_rewards(policy: Policy, path: Path, rows: list[dict]) -> int:
+    """The reward terms of every step row, recomputed from the row's state, equal the recorded ones
+    (to 1e-12 relative): this script's reward is the environment's."""
+    coords = [c for c in rows[0] if f"{c}_speed" in rows[0] and not c.startswith("obs_")]
+    data = load_imitation_data(REPO_ROOT / policy.env["imitation"], coords)
+    controls = [f"{a}_control" for a in policy.actuators]
+    start_at_origin = policy.env["episode"]["start_at_origin"]
+    checked = 0
+    for k, row in enumerate(rows):
+        if row["step"] == "0" or row["reward"] == "":
+            continue
+        where = f"{path}:{k + 2}"
+        q = {c: obsmod.number(row, c, where) for c in coords}
+        qdot = {c: obsmod.number(row, f"{c}_speed", where) for c in coords}
+        frame = int(row["frame"])
+        start = frame - int(row["step"])
+        origin = (
+            (data.values["pelvis_tx"][start], data.values["pelvis_tz"][start])
+            if start_at_origin
+            else (0.0, 0.0)
+        )
+        terms = reward_terms(data, policy.env["reward"], origin, q, qdot,
+                             [obsmod.number(row, c, where) for c in controls], frame)
+        for name, ours in terms.items():
+            theirs = obsmod.number(row, name, where)
+            if abs(ours - theirs) > 1e-12 * max(abs(theirs), 1e-300):
+                raise FixtureError(f"{where}: {name}: this script gives {ours!r}, tfa {theirs!r}")
+        checked += 1
+    return checked
 
 
 def main(argv: list[str]) -> int:
