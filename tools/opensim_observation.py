@@ -16,6 +16,8 @@ States (one row each):
 * ``imitation``: frames of ``data/175-FIX.csv`` (coordinates and speeds from the data) with seeded
   random muscle activations in [0.02, 0.95], fibre lengths at equilibrium scaled by a seeded factor
   in [0.93, 1.07] (so fibre velocities are far from 0), seeded actuator activations and controls;
+  two of them with a fast prosthetic-ankle plantarflexion (``FAST_ANKLE_STATES``), where Simbody's
+  contact early return cuts the loaded left foot's force;
 * ``policy``: instants of a trained policy's episode, read from a ``tfa record --csv`` file (every
   state variable tfa had there, including its muscle states).
 
@@ -54,6 +56,13 @@ SEED = 18
 
 IMITATION_FRAMES = (0, 37, 81, 124, 170, 213, 260, 333, 402, 515, 640, 777)
 """Data rows of the imitation states (spread over several gait cycles)."""
+
+FAST_ANKLE_STATES = ((40, "ankle_angle_l", -40.0), (44, "ankle_angle_l", -25.0))
+"""(data row, coordinate, speed rad/s): imitation frames (left foot flat on the ground) whose
+prosthetic ankle speed is replaced by a fast plantarflexion, so the heel — the first sphere of
+``foot_l`` — separates faster than 2/3 m/s (Hunt-Crossley force <= 0 with dissipation 1) while both
+toes press: Simbody's HuntCrossleyForce returns early and the foot gets no force; tfa's per-sphere
+contact keeps the toes' force."""
 
 POLICY_STEPS = 14
 """Number of policy-episode instants taken, evenly spaced over the episode."""
@@ -206,11 +215,14 @@ def imitation_states(osim, sim: fwd.Sim, rng: random.Random) -> list[tuple[str, 
     data = load_imitation_data(REPO_ROOT / DATA_PATH, sim.coords)
     muscles, others = fwd.actuator_names(sim)
     states = []
-    for row in IMITATION_FRAMES:
+    frames = [(row, None, None) for row in IMITATION_FRAMES] + list(FAST_ANKLE_STATES)
+    for row, fast, speed in frames:
         values = {}
         for c in sim.coords:
             values[c] = data.values[c][row]
             values[f"{c}_speed"] = data.speeds[c][row]
+        if fast is not None:
+            values[f"{fast}_speed"] = speed
         state = sim.state
         cs = sim.model.getCoordinateSet()
         for c in sim.coords:
@@ -228,7 +240,8 @@ def imitation_states(osim, sim: fwd.Sim, rng: random.Random) -> list[tuple[str, 
             values[f"{u}_control"] = rng.uniform(0.01, 1.0)
         for a in others:
             values[f"{a}_control"] = rng.uniform(-1.0, 1.0)
-        states.append((f"frame {row}", values))
+        label = f"frame {row}" + (f" {fast}_speed {speed}" if fast is not None else "")
+        states.append((label, values))
     return states
 
 
@@ -295,6 +308,7 @@ def main(argv: list[str]) -> int:
             "policy_steps_sha256": sha256_of(args.policy_steps),
             "seed": SEED,
             "imitation_frames": list(IMITATION_FRAMES),
+            "fast_ankle_states": [list(s) for s in FAST_ANKLE_STATES],
             "states": len(rows),
             "definition": "per state: coordinates/speeds set with setValue(enforceConstraints="
             "false), Thelen activation and fiber_length state variables and the actuators' "

@@ -1,6 +1,6 @@
-//! Observation parity with OpenSim 4.6: at 26 states (12 imitation frames with seeded, out-of-
-//! equilibrium muscle states, 14 instants of a trained policy's episode) the thesis observation tfa
-//! computes equals the one OpenSim computes from the same state, entry by entry, for all 91 entries
+//! Observation parity with OpenSim 4.6: at 28 states (14 imitation frames with seeded, out-of-
+//! equilibrium muscle states, 2 of them with a fast prosthetic-ankle plantarflexion; 14 instants of a
+//! trained policy's episode) the thesis observation tfa computes equals the one OpenSim computes from the same state, entry by entry, for all 91 entries
 //! (Table A.1, muscle fibre force, length and velocity included).
 //!
 //! Fixture: `tests/fixtures/observation/states.csv`, written by `tools/opensim_observation.py`
@@ -169,8 +169,18 @@ fn observation_equals_opensims_at_imitation_and_policy_states() {
         early_return.len()
     );
 
+    // The fast-plantarflexion states make Simbody's early return fire (the left heel, first sphere
+    // of foot_l, separates fast while the toes press: OpenSim cuts the foot's force).
+    assert_eq!(
+        early_return
+            .iter()
+            .filter(|l| l.contains("ankle_angle_l_speed"))
+            .count(),
+        2,
+        "{early_return:?}"
+    );
     // The training default (per-sphere contact) differs only where Simbody's early return fires,
-    // and then only in that foot's ground reaction force.
+    // and then only in the ground reaction force.
     let (failures, worst, _) = compare(ContactModel::PerSphere, &states);
     eprintln!(
         "per-sphere contact: {} entries outside the tolerance {failures:?}, worst relative \
