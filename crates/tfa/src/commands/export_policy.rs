@@ -175,7 +175,7 @@ pub fn run(args: ExportPolicyArgs) -> anyhow::Result<()> {
     )
     .with_context(|| format!("export-policy ({})", args.config.display()))?;
     let space = ppo::ActionSpace::new(spec.control_ranges()).context("gait control ranges")?;
-    let (agent, ppo_config) = ExportedAgent::from_checkpoint(&run.checkpoint, &space)?;
+    let (agent, _) = ExportedAgent::from_checkpoint(&run.checkpoint, &space)?;
     anyhow::ensure!(
         agent.policy.inputs == spec.obs_len(),
         "{}: the policy takes {} observation values, the environment ({} observation) gives {}",
@@ -262,12 +262,12 @@ pub fn run(args: ExportPolicyArgs) -> anyhow::Result<()> {
     crate::io::write_atomic(&args.out, &json)?;
     crate::io::write_atomic(&crate::io::config_path_for(&args.out), &config.to_toml())?;
     println!(
-        "exported {} (iteration {}, {} observation, {} {} policy, {} parameters): {}",
+        "exported {} (iteration {}, {} observation, {} policy{}, {} parameters): {}",
         run.label(),
         agent.iteration,
         config.obs,
         kind,
-        ppo_config.categories,
+        categories.map_or_else(String::new, |k| format!(" with {k} categories")),
         count_params(&agent),
         args.out.display()
     );
