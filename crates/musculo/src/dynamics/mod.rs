@@ -6,8 +6,12 @@
 //! semantics, coupled translations included):
 //!
 //! - `M = Σ_b m_b J_v,bᵀ J_v,b + J_ω,bᵀ I_b J_ω,b` (J_v,b the Jacobian of the body's centre of mass,
-//!   I_b its inertia about it in ground), the composite form of Featherstone (2008), *Rigid Body
-//!   Dynamics Algorithms*, §6.1;
+//!   I_b its inertia about it in ground), evaluated as the composite-rigid-body algorithm of
+//!   Featherstone (2008), *Rigid Body Dynamics Algorithms*, §6.2: a coordinate's Jacobian column is
+//!   one rigid motion `s_j` of the subtree its joint moves, so `M_ij = s_iᵀ I^c s_j` with `I^c` the
+//!   composite spatial inertia of the deeper coordinate's subtree (105 pairs for the thesis model
+//!   instead of the ≈ 500 body–column pairs of the sum; the sum remains for models where one
+//!   coordinate drives several joints);
 //! - `c = Σ_b J_v,bᵀ m_b (a_b − g) + J_ω,bᵀ (I_b α_b + ω_b × I_b ω_b)` with the body accelerations
 //!   `a_b = J̇_v,b q̇ (+ J_v,b q̈)` taken by a difference of the body velocities along the trajectory
 //!   `q + ε q̇`: central (ε = 10⁻⁶ s: truncation O(ε²) ≈ 10⁻¹⁰ relative, round-off ≈ 10⁻¹⁰) for the
@@ -49,6 +53,52 @@ struct BodyInertia {
     inertia: Matrix3<f64>,
 }
 
+/// The composite-rigid-body layout of the free coordinates (see the module documentation).
+#[derive(Debug, Clone)]
+struct CompositeLayout {
+    /// Per free coordinate: the child body of its joint and the coordinate's column in that body's
+    /// Jacobian.
+    owner_column: Vec<(BodyIndex, usize)>,
+    /// Per free coordinate j: the free coordinates i ≤ j of the same joint and those of every
+    /// ancestor joint — the pairs (i, j) with a non-zero `M_ij` that j's subtree inertia gives.
+    partners: Vec<Vec<usize>>,
+    /// (parent, child) of every joint, parents first.
+    joints: Vec<(BodyIndex, BodyIndex)>,
+    /// The root body (the reference point of the spatial quantities, for round-off).
+    root: BodyIndex,
+}
+
+/// A composite rigid body's inertia about a reference point O, in ground axes: mass m, first moment
+/// `h = m (c − O)` and rotational inertia about O, `J = I_c + m (|r|² E − r rᵀ)` with r = c − O.
+#[derive(Debug, Clone, Copy)]
+struct CompositeInertia {
+    mass: f64,
+    first_moment: Vector3<f64>,
+    rotational: Matrix3<f64>,
+}
+
+impl CompositeInertia {
+    const ZERO: CompositeInertia = CompositeInertia {
+        mass: 0.0,
+        first_moment: Vector3::new(0.0, 0.0, 0.0),
+        rotational: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    fn add(&mut self, other: &CompositeInertia) {
+        self.mass += other.mass;
+        self.first_moment += other.first_moment;
+        self.rotational += other.rotational;
+    }
+
+    /// Momentum of the motion (ω, v_O): (angular momentum about O, linear momentum).
+    fn momentum(&self, w: &Vector3<f64>, v: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        (
+            self.rotational * w + self.first_moment.cross(v),
+            self.mass * v + w.cross(&self.first_moment),
+        )
+    }
+}
+
 /// Per-model joint-space dynamics data, built once. Evaluations do not allocate.
 #[derive(Debug, Clone)]
 pub struct JointSpaceDynamics {
@@ -57,6 +107,7 @@ pub struct JointSpaceDynamics {
     free_of: Vec<Option<usize>>,
     bodies: Vec<BodyInertia>,
     gravity: Vector3<f64>,
+    composite: Option<CompositeLayout>,
 }
 
 /// Scratch space of [`JointSpaceDynamics`] evaluations (one per simulator).
@@ -72,6 +123,66 @@ pub struct DynamicsScratch {
     backward: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// Centre-of-mass Jacobian columns of one body.
     columns: Vec<Vector3<f64>>,
+    /// Composite inertia of each body's subtree.
+    composites: Vec<CompositeInertia>,
+    /// Per free coordinate: its rigid motion (ω, v_O) about the reference point.
+    motions: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// Per body: spatial velocity and velocity-product acceleration about the reference point.
+    spatial_velocities: Vec<SpatialVelocity>,
+    spatial_accelerations: Vec<SpatialVelocity>,
+    /// Per body: (moment about the reference point, force) of its subtree's bias.
+    subtree_forces: Vec<(Vector3<f64>, Vector3<f64>)>,
+}
+
+impl CompositeLayout {
+    /// The layout, or `None` where a coordinate drives more than one joint or a free coordinate no
+    /// joint (the body sum is used then).
+    fn new(kinematics: &Kinematics, free: &[CoordinateIndex]) -> Option<CompositeLayout> {
+        let owners = kinematics.coordinate_owners()?;
+        let owner_column = free
+            .iter()
+            .map(|&c| {
+                let body = owners[c]?;
+                let column = kinematics
+                    .body_coordinates(body)
+                    .iter()
+                    .position(|&x| x == c)?;
+                Some((body, column))
+            })
+            .collect::<Option<Vec<_>>>()?;
+        let is_ancestor_or_self = |ancestor: BodyIndex, mut body: BodyIndex| loop {
+            if body == ancestor {
+                return true;
+            }
+            match kinematics.parent(body) {
+                Some(p) => body = p,
+                None => return false,
+            }
+        };
+        let partners = (0..free.len())
+            .map(|j| {
+                let owner = owner_column[j].0;
+                (0..free.len())
+                    .filter(|&i| {
+                        let other = owner_column[i].0;
+                        if other == owner {
+                            i <= j
+                        } else {
+                            is_ancestor_or_self(other, owner)
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let joints: Vec<_> = kinematics.joint_bodies().collect();
+        let root = joints.first().map_or(0, |&(_, child)| child);
+        Some(CompositeLayout {
+            owner_column,
+            partners,
+            joints,
+            root,
+        })
+    }
 }
 
 impl JointSpaceDynamics {
@@ -101,12 +212,14 @@ impl JointSpaceDynamics {
             })
             .collect();
         debug_assert_eq!(kinematics.n_coordinates(), model.coordinates.len());
+        let composite = CompositeLayout::new(kinematics, &free);
         JointSpaceDynamics {
             n_coordinates: model.coordinates.len(),
             free,
             free_of,
             bodies,
             gravity: Vector3::from(model.gravity),
+            composite,
         }
     }
 
@@ -136,6 +249,11 @@ impl JointSpaceDynamics {
             forward: vec![(Vector3::zeros(), Vector3::zeros()); n],
             backward: vec![(Vector3::zeros(), Vector3::zeros()); n],
             columns: vec![Vector3::zeros(); self.n_coordinates],
+            composites: vec![CompositeInertia::ZERO; kinematics.n_bodies()],
+            motions: vec![(Vector3::zeros(), Vector3::zeros()); self.free.len()],
+            spatial_velocities: vec![SpatialVelocity::default(); kinematics.n_bodies()],
+            spatial_accelerations: vec![SpatialVelocity::default(); kinematics.n_bodies()],
+            subtree_forces: vec![(Vector3::zeros(), Vector3::zeros()); kinematics.n_bodies()],
         }
     }
 
@@ -153,6 +271,155 @@ impl JointSpaceDynamics {
     ) {
         let n = self.free.len();
         assert_eq!(out.len(), n * n, "add_mass_matrix: wrong matrix size");
+        match &self.composite {
+            Some(layout) => self.add_composite_mass_matrix(layout, kinematics, state, scratch, out),
+            None => self.add_body_sum_mass_matrix(kinematics, state, scratch, out),
+        }
+    }
+
+    /// The bias `c(q, q̇)` (velocity-product and gravity forces; `inertial_forces` with `q̈ = 0`) into
+    /// `out` (model coordinate order, 0 for locked coordinates): the recursive Newton–Euler algorithm
+    /// (Featherstone 2008, §5.3) with the analytic velocity-product accelerations of
+    /// [`Kinematics::velocity_product_motion`], about the root body's origin. Falls back to
+    /// [`Self::inertial_forces`] (forward difference) for models where a coordinate drives several
+    /// joints. `state` must be the kinematics at `q`.
+    ///
+    /// # Panics
+    /// If a slice has the wrong length.
+    #[allow(clippy::too_many_arguments)]
+    pub fn bias_forces(
+        &self,
+        kinematics: &Kinematics,
+        q: &[f64],
+        qdot: &[f64],
+        state: &KinematicsState,
+        velocities: &[SpatialVelocity],
+        scratch: &mut DynamicsScratch,
+        out: &mut [f64],
+    ) {
+        let Some(layout) = &self.composite else {
+            self.inertial_forces(
+                kinematics,
+                q,
+                qdot,
+                None,
+                TrajectoryDifference::Forward,
+                state,
+                velocities,
+                scratch,
+                out,
+            );
+            return;
+        };
+        assert_eq!(out.len(), self.n_coordinates, "bias_forces: wrong length");
+        let origin = state.pose(layout.root).translation;
+        kinematics.velocity_product_motion(
+            q,
+            qdot,
+            state,
+            &origin,
+            &mut scratch.spatial_velocities,
+            &mut scratch.spatial_accelerations,
+        );
+        scratch
+            .subtree_forces
+            .fill((Vector3::zeros(), Vector3::zeros()));
+        for body in &self.bodies {
+            let pose = state.pose(body.body);
+            let r = pose.translation + pose.rotation * body.mass_center - origin;
+            let inertia = pose.rotation * body.inertia * pose.rotation.transpose();
+            let parallel_axis =
+                Matrix3::from_diagonal_element(r.norm_squared()) - r * r.transpose();
+            let spatial = CompositeInertia {
+                mass: body.mass,
+                first_moment: body.mass * r,
+                rotational: inertia + body.mass * parallel_axis,
+            };
+            let v = &scratch.spatial_velocities[body.body];
+            let a = &scratch.spatial_accelerations[body.body];
+            let (l_a, p_a) = spatial.momentum(&a.angular, &a.linear);
+            let (l, p) = spatial.momentum(&v.angular, &v.linear);
+            // f = I A + V ×* (I V) − gravity wrench (m g at the centre of mass).
+            let moment = l_a + v.angular.cross(&l) + v.linear.cross(&p)
+                - spatial.first_moment.cross(&self.gravity);
+            let force = p_a + v.angular.cross(&p) - body.mass * self.gravity;
+            let total = &mut scratch.subtree_forces[body.body];
+            total.0 += moment;
+            total.1 += force;
+        }
+        for (parent, child) in layout.joints.iter().rev() {
+            let (moment, force) = scratch.subtree_forces[*child];
+            let total = &mut scratch.subtree_forces[*parent];
+            total.0 += moment;
+            total.1 += force;
+        }
+        out.fill(0.0);
+        for (&c, &(body, column)) in self.free.iter().zip(&layout.owner_column) {
+            let jacobian = state.jacobian(kinematics, body);
+            let w = jacobian.angular[column];
+            let v = jacobian.linear[column] - w.cross(&(state.pose(body).translation - origin));
+            let (moment, force) = &scratch.subtree_forces[body];
+            out[c] = w.dot(moment) + v.dot(force);
+        }
+    }
+
+    /// The composite-rigid-body evaluation of [`Self::add_mass_matrix`].
+    fn add_composite_mass_matrix(
+        &self,
+        layout: &CompositeLayout,
+        kinematics: &Kinematics,
+        state: &KinematicsState,
+        scratch: &mut DynamicsScratch,
+        out: &mut [f64],
+    ) {
+        let n = self.free.len();
+        let origin = state.pose(layout.root).translation;
+        scratch.composites.fill(CompositeInertia::ZERO);
+        for body in &self.bodies {
+            let pose = state.pose(body.body);
+            let r = pose.translation + pose.rotation * body.mass_center - origin;
+            let inertia = pose.rotation * body.inertia * pose.rotation.transpose();
+            let parallel_axis =
+                Matrix3::from_diagonal_element(r.norm_squared()) - r * r.transpose();
+            scratch.composites[body.body].add(&CompositeInertia {
+                mass: body.mass,
+                first_moment: body.mass * r,
+                rotational: inertia + body.mass * parallel_axis,
+            });
+        }
+        for (parent, child) in layout.joints.iter().rev() {
+            let child_inertia = scratch.composites[*child];
+            scratch.composites[*parent].add(&child_inertia);
+        }
+        for (motion, &(body, column)) in scratch.motions.iter_mut().zip(&layout.owner_column) {
+            let jacobian = state.jacobian(kinematics, body);
+            let w = jacobian.angular[column];
+            let lever = state.pose(body).translation - origin;
+            *motion = (w, jacobian.linear[column] - w.cross(&lever));
+        }
+        for (j, partners) in layout.partners.iter().enumerate() {
+            let (w, v) = scratch.motions[j];
+            let (angular, linear) = scratch.composites[layout.owner_column[j].0].momentum(&w, &v);
+            for &i in partners {
+                let (wi, vi) = &scratch.motions[i];
+                let m = wi.dot(&angular) + vi.dot(&linear);
+                out[i * n + j] += m;
+                if i != j {
+                    out[j * n + i] += m;
+                }
+            }
+        }
+    }
+
+    /// [`Self::add_mass_matrix`] as the sum over bodies (any joint structure).
+    fn add_body_sum_mass_matrix(
+        &self,
+        kinematics: &Kinematics,
+        state: &KinematicsState,
+        scratch: &mut DynamicsScratch,
+        out: &mut [f64],
+    ) {
+        let n = self.free.len();
         for body in &self.bodies {
             let pose = state.pose(body.body);
             let com = pose.rotation * body.mass_center;
@@ -283,5 +550,156 @@ impl JointSpaceDynamics {
                 out[c] += jv.dot(&force) + jw.dot(&moment);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::test_model::{TEST_Q, TEST_QDOT, test_model};
+
+    /// The composite-rigid-body mass matrix equals the body sum (the definition) to round-off.
+    fn assert_composite_matches_body_sum(model: &Model, q: &[f64]) {
+        let kinematics = Kinematics::new(model).expect("kinematics");
+        let dynamics = JointSpaceDynamics::new(model, &kinematics);
+        let layout = dynamics
+            .composite
+            .as_ref()
+            .expect("one joint per coordinate");
+        let mut state = kinematics.new_state();
+        kinematics.update(q, &mut state);
+        let mut scratch = dynamics.new_scratch(&kinematics);
+        let n = dynamics.n_free();
+        let (mut composite, mut sum) = (vec![0.0; n * n], vec![0.0; n * n]);
+        dynamics.add_composite_mass_matrix(
+            layout,
+            &kinematics,
+            &state,
+            &mut scratch,
+            &mut composite,
+        );
+        dynamics.add_body_sum_mass_matrix(&kinematics, &state, &mut scratch, &mut sum);
+        let scale = sum.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        for (k, (a, b)) in composite.iter().zip(&sum).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-12 * scale,
+                "M[{}][{}]: composite {a}, body sum {b}",
+                k / n,
+                k % n
+            );
+        }
+    }
+
+    /// The recursive bias equals the central trajectory difference (≈ 10⁻¹⁰ relative) to 10⁻⁷.
+    fn assert_recursive_bias_matches_difference(model: &Model, q: &[f64], qdot: &[f64]) {
+        let kinematics = Kinematics::new(model).expect("kinematics");
+        let dynamics = JointSpaceDynamics::new(model, &kinematics);
+        assert!(dynamics.composite.is_some());
+        let mut state = kinematics.new_state();
+        kinematics.update(q, &mut state);
+        let mut velocities = vec![SpatialVelocity::default(); kinematics.n_bodies()];
+        kinematics.body_velocities(&state, qdot, &mut velocities);
+        let mut scratch = dynamics.new_scratch(&kinematics);
+        let nc = model.coordinates.len();
+        let (mut recursive, mut difference) = (vec![0.0; nc], vec![0.0; nc]);
+        dynamics.bias_forces(
+            &kinematics,
+            q,
+            qdot,
+            &state,
+            &velocities,
+            &mut scratch,
+            &mut recursive,
+        );
+        dynamics.inertial_forces(
+            &kinematics,
+            q,
+            qdot,
+            None,
+            TrajectoryDifference::Central,
+            &state,
+            &velocities,
+            &mut scratch,
+            &mut difference,
+        );
+        let scale = difference.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        for &c in dynamics.free_coordinates() {
+            assert!(
+                (recursive[c] - difference[c]).abs() <= 1e-7 * scale,
+                "{}: recursive {}, difference {}",
+                model.coordinates[c].name,
+                recursive[c],
+                difference[c]
+            );
+        }
+    }
+
+    #[test]
+    fn recursive_bias_matches_the_trajectory_difference() {
+        let mut model = test_model();
+        for (k, body) in model.bodies.iter_mut().enumerate().skip(1) {
+            let x = k as f64;
+            body.mass = 0.5 + 0.3 * x;
+            body.mass_center = [0.02 * x, -0.1 + 0.01 * x, 0.03];
+            body.inertia = [0.02 * x, 0.015, 0.01 + 0.002 * x, 0.001, -0.002, 0.0005 * x];
+        }
+        assert_recursive_bias_matches_difference(&model, &TEST_Q, &TEST_QDOT);
+        let thesis = thesis_model();
+        let (q, qdot) = thesis_state(&thesis);
+        assert_recursive_bias_matches_difference(&thesis, &q, &qdot);
+    }
+
+    fn thesis_model() -> Model {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../models/osim/OS4_gait14dof15musc_2act_LTFP_VR_DynAct.osim");
+        Model::from_osim_file(&path).expect("thesis model")
+    }
+
+    /// A pose far from the origin with every coordinate away from zero, and fast speeds (the
+    /// prosthetic ankle at 150 rad/s).
+    fn thesis_state(model: &Model) -> (Vec<f64>, Vec<f64>) {
+        let q = model
+            .coordinates
+            .iter()
+            .enumerate()
+            .map(|(k, c)| match c.name.as_str() {
+                "pelvis_tx" => 7.5,
+                "pelvis_ty" => 0.95,
+                "pelvis_tz" => -0.4,
+                _ if c.locked => c.default_value,
+                _ => 0.3 * ((k as f64) * 1.7).sin(),
+            })
+            .collect();
+        let qdot = model
+            .coordinates
+            .iter()
+            .enumerate()
+            .map(|(k, c)| match c.name.as_str() {
+                _ if c.locked => 0.0,
+                "ankle_angle_l" => 150.0,
+                _ => 3.0 * ((k as f64) * 0.9).cos(),
+            })
+            .collect();
+        (q, qdot)
+    }
+
+    #[test]
+    fn composite_mass_matrix_matches_the_body_sum_on_the_test_model() {
+        let mut model = test_model();
+        // Off-centre masses and full inertia tensors, so every term of the composite inertia counts.
+        for (k, body) in model.bodies.iter_mut().enumerate().skip(1) {
+            let x = k as f64;
+            body.mass = 0.5 + 0.3 * x;
+            body.mass_center = [0.02 * x, -0.1 + 0.01 * x, 0.03];
+            body.inertia = [0.02 * x, 0.015, 0.01 + 0.002 * x, 0.001, -0.002, 0.0005 * x];
+        }
+        assert_composite_matches_body_sum(&model, &TEST_Q);
+    }
+
+    #[test]
+    fn composite_mass_matrix_matches_the_body_sum_on_the_thesis_model() {
+        let model = thesis_model();
+        let (q, _) = thesis_state(&model);
+        assert_composite_matches_body_sum(&model, &q);
     }
 }

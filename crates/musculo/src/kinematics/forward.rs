@@ -345,6 +345,128 @@ impl Kinematics {
         })
     }
 
+    /// Spatial velocity `V_b` and velocity-product spatial acceleration `A_b = J̇_b q̇` (q̈ = 0) of every
+    /// body about the fixed point `origin`, ground axes (Featherstone 2008, §2: the velocity of the
+    /// body-fixed point at `origin`, not of the body origin). Needs `state` at `q`. Recursively, per
+    /// joint with parent P: `V_C = V_P + S`, `A_C = A_P + V_P ×ₘ S + Ṡ|_F`, S the joint's relative
+    /// spatial velocity and `Ṡ|_F` its rate with the parent frame F held, from the axis functions'
+    /// first and second derivatives — the analytic form of the difference along `q + ε q̇` that
+    /// [`crate::dynamics::JointSpaceDynamics::inertial_forces`] takes.
+    ///
+    /// # Panics
+    /// If a slice has the wrong length.
+    pub fn velocity_product_motion(
+        &self,
+        q: &[f64],
+        qdot: &[f64],
+        state: &KinematicsState,
+        origin: &Vector3<f64>,
+        velocities: &mut [SpatialVelocity],
+        accelerations: &mut [SpatialVelocity],
+    ) {
+        let n = self.n_bodies();
+        assert!(
+            q.len() == self.n_coordinates
+                && qdot.len() == self.n_coordinates
+                && velocities.len() == n
+                && accelerations.len() == n,
+            "velocity_product_motion: wrong lengths"
+        );
+        if n > 0 {
+            velocities[0] = SpatialVelocity::default();
+            accelerations[0] = SpatialVelocity::default();
+        }
+        for joint in &self.joints {
+            let (vp, ap) = (velocities[joint.parent], accelerations[joint.parent]);
+            if joint.fixed.is_some() {
+                velocities[joint.child] = vp;
+                accelerations[joint.child] = ap;
+                continue;
+            }
+            // In F: angular velocity w and its rate dw (F held) of the rotation sequence, origin
+            // velocity p_dot and velocity-product acceleration p_ddot of the translations.
+            let mut partial = Matrix3::identity();
+            let (mut w, mut dw) = (Vector3::zeros(), Vector3::zeros());
+            for axis in &joint.rotations {
+                if let Some(r) = &axis.fixed_rotation {
+                    partial *= r;
+                    continue;
+                }
+                let x = axis.coordinate.map_or(0.0, |c| q[c]);
+                let rate = axis.coordinate.map_or(0.0, |c| qdot[c]);
+                let [angle, d, dd] = axis.function.eval(x);
+                let axis_f = partial * axis.axis;
+                // The axis turns with the rotations before it (body-fixed sequence).
+                dw += w.cross(&axis_f) * (d * rate) + axis_f * (dd * rate * rate);
+                w += axis_f * (d * rate);
+                partial *= axis_rotation(&axis.axis, angle);
+            }
+            let (mut p, mut p_dot, mut p_ddot) =
+                (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+            for axis in &joint.translations {
+                if let Some(v) = axis.fixed_amount {
+                    p += axis.axis * v;
+                    continue;
+                }
+                let x = axis.coordinate.map_or(0.0, |c| q[c]);
+                let rate = axis.coordinate.map_or(0.0, |c| qdot[c]);
+                let [v, d, dd] = axis.function.eval(x);
+                p += axis.axis * v;
+                p_dot += axis.axis * (d * rate);
+                p_ddot += axis.axis * (dd * rate * rate);
+            }
+            let x_gf = joint.parent_frame.after(&state.poses[joint.parent]);
+            let r_f = x_gf.rotation;
+            let to_origin = origin - (x_gf.translation + r_f * p);
+            let (w_g, dw_g, p_dot_g) = (r_f * w, r_f * dw, r_f * p_dot);
+            // Relative motion about `origin`: rotation about M's origin, which moves with p_dot.
+            let relative = SpatialVelocity {
+                angular: w_g,
+                linear: p_dot_g + w_g.cross(&to_origin),
+            };
+            let relative_rate = SpatialVelocity {
+                angular: dw_g,
+                linear: r_f * p_ddot + dw_g.cross(&to_origin) - w_g.cross(&p_dot_g),
+            };
+            velocities[joint.child] = SpatialVelocity {
+                angular: vp.angular + relative.angular,
+                linear: vp.linear + relative.linear,
+            };
+            accelerations[joint.child] = SpatialVelocity {
+                angular: ap.angular + vp.angular.cross(&relative.angular) + relative_rate.angular,
+                linear: ap.linear
+                    + vp.angular.cross(&relative.linear)
+                    + vp.linear.cross(&relative.angular)
+                    + relative_rate.linear,
+            };
+        }
+    }
+
+    /// The joints as (parent, child) body pairs, parents before children (the model's joint order).
+    pub fn joint_bodies(&self) -> impl DoubleEndedIterator<Item = (BodyIndex, BodyIndex)> + '_ {
+        self.joints.iter().map(|j| (j.parent, j.child))
+    }
+
+    /// For each coordinate, the child body of the one joint whose axes read it (`None` if no joint
+    /// reads it), or `None` overall when some coordinate drives the axes of more than one joint — then
+    /// a coordinate's Jacobian column is not one rigid motion of a subtree.
+    pub fn coordinate_owners(&self) -> Option<Vec<Option<BodyIndex>>> {
+        let mut owner = vec![None; self.n_coordinates];
+        for joint in &self.joints {
+            for axis in joint.rotations.iter().chain(&joint.translations) {
+                let Some(c) = axis.coordinate.filter(|_| axis.fixed_amount.is_none()) else {
+                    continue;
+                };
+                match owner[c] {
+                    None => owner[c] = Some(joint.child),
+                    Some(b) if b == joint.child => {}
+                    Some(_) => return None,
+                }
+            }
+        }
+        Some(owner)
+    }
+
     /// Number of bodies (including ground).
     pub fn n_bodies(&self) -> usize {
         self.parent.len()

@@ -1,11 +1,10 @@
 //! Stage 4a (tfa backend) — reads body poses, Jacobians and velocities, `tau`, the sphere forces and
 //! the limit and contact damping; writes the joint-space equations of motion at the current state:
-//! mass matrix M, bias c(q, q̇), generalized force f = τ + Σ J_Pᵀ F_P − c and damping matrix
+//! mass matrix M (composite rigid bodies), bias c(q, q̇) (recursive Newton–Euler), generalized force f = τ + Σ J_Pᵀ F_P − c and damping matrix
 //! D = diag(limit damping) + Σ J_Pᵀ D_P J_P (free coordinates; see [`crate::dynamics`]).
 
 use super::data::SimData;
 use super::plan::SimPlan;
-use crate::dynamics::TrajectoryDifference;
 use nalgebra::Vector3;
 
 /// Assembles M, c, f and D at the current state.
@@ -20,12 +19,10 @@ pub(super) fn compute(plan: &SimPlan, data: &mut SimData) {
         &mut js.scratch,
         &mut js.mass,
     );
-    dynamics.inertial_forces(
+    dynamics.bias_forces(
         &plan.kinematics,
         &data.q,
         &data.qdot,
-        None,
-        TrajectoryDifference::Forward,
         &data.kinematics,
         &data.body_velocities,
         &mut js.scratch,
