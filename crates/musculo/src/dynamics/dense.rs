@@ -12,23 +12,19 @@ pub struct NotPositiveDefinite {
 /// Overwrites the lower triangle of the row-major `n × n` matrix `a` with its Cholesky factor L
 /// (A = L Lᵀ); the strict upper triangle is left untouched and never read afterwards.
 pub fn cholesky_in_place(a: &mut [f64], n: usize) -> Result<(), NotPositiveDefinite> {
-    debug_assert_eq!(a.len(), n * n);
+    assert_eq!(a.len(), n * n, "cholesky_in_place: wrong matrix size");
     for j in 0..n {
-        let mut diagonal = a[j * n + j];
-        for k in 0..j {
-            diagonal -= a[j * n + k] * a[j * n + k];
-        }
+        // Rows j and below; row j's first j entries are L's finished row.
+        let (row_j, rest) = a[j * n..].split_at_mut(n);
+        let diagonal = row_j[j] - dot(&row_j[..j], &row_j[..j]);
         if !(diagonal > 0.0 && diagonal.is_finite()) {
             return Err(NotPositiveDefinite { row: j });
         }
         let pivot = diagonal.sqrt();
-        a[j * n + j] = pivot;
-        for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / pivot;
+        row_j[j] = pivot;
+        let l_j = &row_j[..j];
+        for row_i in rest.chunks_exact_mut(n) {
+            row_i[j] = (row_i[j] - dot(&row_i[..j], l_j)) / pivot;
         }
     }
     Ok(())
@@ -36,13 +32,12 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize) -> Result<(), NotPositiveDefin
 
 /// Solves L Lᵀ x = b in place (`factor` from [`cholesky_in_place`]).
 pub fn cholesky_solve_in_place(factor: &[f64], n: usize, b: &mut [f64]) {
-    debug_assert_eq!(b.len(), n);
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= factor[i * n + k] * b[k];
-        }
-        b[i] = s / factor[i * n + i];
+    assert!(
+        b.len() == n && factor.len() == n * n,
+        "cholesky_solve_in_place: wrong sizes"
+    );
+    for (i, row) in factor.chunks_exact(n).enumerate() {
+        b[i] = (b[i] - dot(&row[..i], &b[..i])) / row[i];
     }
     for i in (0..n).rev() {
         let mut s = b[i];
@@ -51,6 +46,12 @@ pub fn cholesky_solve_in_place(factor: &[f64], n: usize, b: &mut [f64]) {
         }
         b[i] = s / factor[i * n + i];
     }
+}
+
+/// Σ xₖ yₖ in index order (the order the factorisation's round-off is defined by).
+#[inline]
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    x.iter().zip(y).fold(0.0, |s, (a, b)| s + a * b)
 }
 
 #[cfg(test)]

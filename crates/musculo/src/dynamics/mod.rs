@@ -13,13 +13,17 @@
 //!   instead of the ≈ 500 body–column pairs of the sum; the sum remains for models where one
 //!   coordinate drives several joints);
 //! - `c = Σ_b J_v,bᵀ m_b (a_b − g) + J_ω,bᵀ (I_b α_b + ω_b × I_b ω_b)` with the body accelerations
-//!   `a_b = J̇_v,b q̇ (+ J_v,b q̈)` taken by a difference of the body velocities along the trajectory
-//!   `q + ε q̇`: central (ε = 10⁻⁶ s: truncation O(ε²) ≈ 10⁻¹⁰ relative, round-off ≈ 10⁻¹⁰) for the
-//!   inverse dynamics, forward (ε = 10⁻⁷ s: truncation ≈ ε/2·|d²V/dt²| ≈ 10⁻⁶ relative, round-off
-//!   ≈ 10⁻⁹; one forward-kinematics evaluation instead of two) for the simulator's bias forces.
+//!   `a_b = J̇_v,b q̇ (+ J_v,b q̈)`. The inverse dynamics ([`crate::inverse_dynamics`]) takes them by a
+//!   central difference of the body velocities along the trajectory `q ± ε q̇` (ε = 10⁻⁶ s:
+//!   truncation O(ε²) ≈ 10⁻¹⁰ relative, round-off ≈ 10⁻¹⁰; [`JointSpaceDynamics::inertial_forces`]).
+//!   The simulator's bias ([`JointSpaceDynamics::bias_forces`]) is the recursive Newton–Euler
+//!   algorithm (Featherstone 2008, §5.3) with the velocity-product accelerations written out from
+//!   the joint functions' first and second derivatives
+//!   ([`Kinematics::velocity_product_motion`]): no second kinematics pass, no difference error;
+//!   it equals the central difference to 10⁻⁷ (unit test, the prosthetic ankle at 150 rad/s).
 //!
-//! The same evaluation with `q̈` gives the inverse dynamics ([`crate::inverse_dynamics`]), so forward
-//! simulation and inverse dynamics share one definition of the model's inertia.
+//! Forward simulation and inverse dynamics thus share one definition of the model's inertia, each
+//! checked against the other.
 
 pub mod dense;
 
