@@ -25,8 +25,9 @@ const MAGIC: &[u8; 8] = b"TFANNARC";
 /// Version written by [`ArchiveWriter`] and the only one [`Archive`] reads.
 pub const FORMAT_VERSION: u32 = 1;
 
-/// FNV-1a 64-bit hash (Fowler–Noll–Vo), used as the file checksum.
-fn fnv1a64(bytes: &[u8]) -> u64 {
+/// FNV-1a 64-bit hash (Fowler–Noll–Vo), used as the file checksum (and by `tfa` to fingerprint a
+/// run's input files: fast, stable across platforms, not cryptographic).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
         (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
     })

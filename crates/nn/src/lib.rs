@@ -38,7 +38,7 @@ mod optim;
 pub mod seed;
 
 pub use activation::{Relu, Tanh, fast_tanh};
-pub use archive::{Archive, ArchiveWriter, FORMAT_VERSION, write_atomic};
+pub use archive::{Archive, ArchiveWriter, FORMAT_VERSION, fnv1a64, write_atomic};
 pub use batch_norm::BatchNorm;
 pub use dropout::Dropout;
 pub use error::NnError;

@@ -4,6 +4,7 @@
 mod commands;
 mod io;
 mod policy;
+mod run_env;
 
 use clap::{Parser, Subcommand};
 

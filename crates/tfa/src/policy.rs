@@ -14,6 +14,7 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 
 use crate::commands::train::{EnvKind, ObsLayout, TrainConfig};
+use crate::run_env::check_unchanged;
 
 /// A run folder's checkpoint and the training configuration next to it.
 #[derive(Debug, Clone)]
@@ -80,20 +81,47 @@ pub fn env_obs(obs: ObsLayout) -> gait_env::ObsLayout {
     }
 }
 
-/// The environment a run was trained on: the thesis environment (`configs/env.toml`, what
-/// `tfa train` uses) with the run's observation layout, or `env_config` when given. An `augmented`
-/// run needs its muscle predictor (`predictor`).
+/// The environment a run was trained on: the one its `config.toml` stores (refused when its model
+/// or imitation file changed since training, unless `allow_changed_inputs`; the built-in
+/// `configs/env.toml` for a run from before environments were stored, with a note), or
+/// `env_config` when given (with a note that it overrides the run's). Its `obs` is the run's. An
+/// `augmented` run needs its muscle predictor (`predictor`).
 pub fn run_env_spec(
     run: &TrainedRun,
     env_config: Option<&Path>,
     predictor: Option<Arc<dyn MusclePredictor>>,
+    allow_changed_inputs: bool,
 ) -> anyhow::Result<Arc<EnvSpec>> {
+    let config = run_environment(run, env_config, allow_changed_inputs)?;
+    EnvSpec::load(config, predictor).context("loading the gait environment")
+}
+
+/// The environment configuration [`run_env_spec`] builds the environment from.
+pub fn run_environment(
+    run: &TrainedRun,
+    env_config: Option<&Path>,
+    allow_changed_inputs: bool,
+) -> anyhow::Result<EnvConfig> {
+    let config_path = run.dir.join(CONFIG_FILE);
     let mut config = match env_config {
-        Some(path) => EnvConfig::from_file(path)?,
-        None => EnvConfig::thesis(),
+        Some(path) => {
+            eprintln!(
+                "tfa: note: the environment {} overrides the one {} was trained with",
+                path.display(),
+                run.dir.display()
+            );
+            EnvConfig::from_file(path)?
+        }
+        None => {
+            let config = run.config.run_environment(&config_path);
+            if let Some(inputs) = &run.config.environment_inputs {
+                check_unchanged(inputs, &config, &config_path, allow_changed_inputs)?;
+            }
+            config
+        }
     };
     config.obs = env_obs(run.config.obs);
-    EnvSpec::load(config, predictor).context("loading the gait environment")
+    Ok(config)
 }
 
 /// A PPO checkpoint acting in the gait environment.

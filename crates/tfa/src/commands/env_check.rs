@@ -18,7 +18,7 @@ pub struct EnvCheckArgs {
     #[arg(long, default_value = "zero")]
     pub policy: String,
     /// Environment config (TOML, every field given).
-    #[arg(long, default_value = "configs/env.toml")]
+    #[arg(long, default_value = DEFAULT_ENV_CONFIG)]
     pub config: PathBuf,
     /// Override the config's observation layout (complete, reduced, augmented).
     #[arg(long)]
@@ -41,6 +41,17 @@ pub fn load_spec(
     if let Some(obs) = obs {
         config.obs = obs;
     }
+    spec_with_predictor(config, predictor)
+}
+
+/// The default environment file of `tfa env-check` and `tfa record` (the thesis environment).
+pub const DEFAULT_ENV_CONFIG: &str = "configs/env.toml";
+
+/// Builds the environment spec of `config`, loading the muscle predictor file when given.
+pub fn spec_with_predictor(
+    config: EnvConfig,
+    predictor: Option<&std::path::Path>,
+) -> anyhow::Result<std::sync::Arc<EnvSpec>> {
     // Without a predictor file, `augmented` fails here with how to make one.
     let predictor = match predictor {
         Some(path) => Some(

@@ -75,13 +75,16 @@ pub struct EvalArgs {
     /// Output folder (default: <run>/eval).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Environment config (default: the built-in configs/env.toml that tfa train uses); its obs is
-    /// replaced by the run's.
+    /// Environment config overriding the one the run was trained with (its config.toml's
+    /// [environment]); its obs is replaced by the run's.
     #[arg(long)]
     pub env_config: Option<PathBuf>,
     /// Muscle-predictor file (needed by runs with the augmented observation).
     #[arg(long)]
     pub predictor: Option<PathBuf>,
+    /// Go on although the run's model or imitation file changed since training.
+    #[arg(long)]
+    pub allow_changed_inputs: bool,
 }
 
 /// The evaluation settings as written to `config.toml`.
@@ -333,7 +336,12 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalOutcome> {
     }
     let run = TrainedRun::locate(&args.run)?;
     let predictor = load_predictor(&run, args.predictor.as_deref())?;
-    let spec = run_env_spec(&run, args.env_config.as_deref(), predictor)?;
+    let spec = run_env_spec(
+        &run,
+        args.env_config.as_deref(),
+        predictor,
+        args.allow_changed_inputs,
+    )?;
     let template = CheckpointPolicy::load(&run.checkpoint, &spec, args.deterministic, args.seed)?;
     let out_dir = args.out.clone().unwrap_or_else(|| run.dir.join("eval"));
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;

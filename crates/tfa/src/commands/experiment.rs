@@ -24,6 +24,27 @@
 //! episodes = 50
 //! ```
 //!
+//! Environment axis (optional, the outermost): each `[[grid.env]]` is a named environment variant;
+//! its points are named `<variant>-<obs>-k…-h…-s…` and differ from the other variants' only in
+//! the environment. `config` names an environment file (format of `configs/env.toml`; default: the
+//! base configuration's environment, else the built-in one), `set` overrides single fields of it
+//! (dotted keys: `imitation`, `episode.*`, `reward.*`, `sim.*`; `obs` is the `obs` axis):
+//!
+//! ```toml
+//! [[grid.env]]
+//! name = "thesis"                      # the base environment as it is
+//! [[grid.env]]
+//! name = "ab06"
+//! config = "configs/env_ab06.toml"
+//! [[grid.env]]
+//! name = "ab06-random-start"
+//! config = "configs/env_ab06.toml"
+//! set.episode.random_start = true
+//! set.reward.effort_weight = 0.01
+//! ```
+//!
+//! Each point's run stores its resolved environment (`tfa train`, [`crate::run_env`]).
+//!
 //! Outputs in `<root>/<name>/`: `config.toml` (the resolved grid), `experiment.{md,csv}` (point, obs,
 //! categories, hidden, seed, mean ± sd return and length, cycles, mean RMSEs of Tables 4.6/4.7) and,
 //! when points have gait cycles, `overlay.png` (Fig. 4.7) and `symmetry_*_all.{md,csv}`.
@@ -48,6 +69,9 @@ pub struct ExperimentArgs {
     /// Root folder of the runs (overrides the file's `root`).
     #[arg(long)]
     pub root: Option<PathBuf>,
+    /// Resume and evaluate points although a model or imitation file changed since they trained.
+    #[arg(long)]
+    pub allow_changed_inputs: bool,
 }
 
 fn default_root() -> PathBuf {
@@ -113,6 +137,47 @@ pub struct Grid {
     /// Base seeds.
     #[serde(default)]
     pub seeds: Vec<u64>,
+    /// Environment variants (`[[grid.env]]`; none: the base configuration's environment, and the
+    /// point names carry no variant).
+    #[serde(default)]
+    pub env: Vec<EnvVariant>,
+}
+
+/// One value of the environment axis: an environment file and/or single-field overrides.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvVariant {
+    /// Name, the prefix of its points' folder names.
+    pub name: String,
+    /// Environment file (default: the base configuration's environment, else `configs/env.toml`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config: Option<PathBuf>,
+    /// Fields set on top of it, by dotted path (`episode.random_start = true`).
+    #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
+    pub set: toml::Table,
+}
+
+impl EnvVariant {
+    /// This variant's environment (before the point's `obs`) and the file it came from.
+    fn resolve(
+        &self,
+        base: &TrainConfig,
+        base_file: Option<&Path>,
+    ) -> anyhow::Result<(gait_env::EnvConfig, Option<PathBuf>)> {
+        if self.set.contains_key("obs") {
+            bail!("set.obs: the observation layout is the grid's obs axis");
+        }
+        let (env, source) = match (&self.config, &base.env_config, &base.environment) {
+            (Some(path), _, _) | (None, Some(path), _) => {
+                (gait_env::EnvConfig::from_file(path)?, Some(path.clone()))
+            }
+            (None, None, Some(env)) => (env.clone(), base_file.map(Path::to_path_buf)),
+            (None, None, None) => (gait_env::EnvConfig::thesis(), None),
+        };
+        let env = crate::run_env::apply_overrides(&env, &self.set)?;
+        env.validate(source.as_deref().unwrap_or(Path::new("configs/env.toml")))?;
+        Ok((env, source))
+    }
 }
 
 /// `tfa eval` settings of the experiment.
@@ -191,8 +256,46 @@ fn obs_name(obs: ObsLayout) -> &'static str {
     }
 }
 
-/// The points of `spec` on top of `base`, in file order (obs, then categories, hidden, seeds).
+/// The points of `spec` on top of `base` (read from `spec.base` when set), in file order (env,
+/// then obs, categories, hidden, seeds). Every gait point carries its resolved environment (the
+/// checksums of its files are taken when it starts training).
 pub fn points(spec: &ExperimentSpec, base: &TrainConfig) -> anyhow::Result<Vec<Point>> {
+    let g = &spec.grid;
+    if g.env.is_empty() {
+        return points_of_env(spec, base, None, "");
+    }
+    let mut out = Vec::new();
+    for (i, variant) in g.env.iter().enumerate() {
+        let name = &variant.name;
+        if name.is_empty()
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+            || name.starts_with('.')
+        {
+            bail!(
+                "[[grid.env]] {}: name = {name:?}: expected letters, digits, '-', '_' or '.'",
+                i + 1
+            );
+        }
+        if g.env[..i].iter().any(|v| v.name == *name) {
+            bail!("[[grid.env]] name = {name:?} appears twice");
+        }
+        let env = variant
+            .resolve(base, spec.base.as_deref())
+            .with_context(|| format!("[[grid.env]] {name:?}"))?;
+        out.extend(points_of_env(spec, base, Some(env), &format!("{name}-"))?);
+    }
+    Ok(out)
+}
+
+/// The obs × categories × hidden × seeds points in one environment (`None`: the base's).
+fn points_of_env(
+    spec: &ExperimentSpec,
+    base: &TrainConfig,
+    env: Option<(gait_env::EnvConfig, Option<PathBuf>)>,
+    prefix: &str,
+) -> anyhow::Result<Vec<Point>> {
     let or = |v: &Vec<usize>, d: usize| if v.is_empty() { vec![d] } else { v.clone() };
     let g = &spec.grid;
     let obs = if g.obs.is_empty() {
@@ -226,9 +329,18 @@ pub fn points(spec: &ExperimentSpec, base: &TrainConfig) -> anyhow::Result<Vec<P
                     if o == ObsLayout::Augmented {
                         c.predictor = t.predictor.clone().or(c.predictor);
                     }
-                    let name = format!("{}-k{k}-h{h}-s{seed}", obs_name(o));
+                    let name = format!("{prefix}{}-k{k}-h{h}-s{seed}", obs_name(o));
                     c.ppo
                         .validate()
+                        .with_context(|| format!("grid point {name}"))?;
+                    if let Some((env, source)) = &env {
+                        (c.env_config, c.environment) = (None, Some(env.clone()));
+                        c.environment_inputs = Some(crate::run_env::EnvInputs {
+                            source: source.clone(),
+                            checksums: Default::default(),
+                        });
+                    }
+                    super::train::resolve_environment(&mut c, spec.base.as_deref())
                         .with_context(|| format!("grid point {name}"))?;
                     if out.iter().any(|p: &Point| p.name == name) {
                         bail!("grid point {name} appears twice (repeated axis value)");
@@ -255,19 +367,19 @@ pub enum TrainStatus {
     Done,
 }
 
-/// Trains (or resumes, or skips) `point` in `dir`.
+/// Trains (or resumes, or skips) `point` in `dir`. `allow_changed_inputs`: resume although a
+/// model or imitation file changed since the point was trained.
 fn ensure_trained(
     point: &Point,
     dir: &Path,
-    base_file: Option<&Path>,
+    allow_changed_inputs: bool,
 ) -> anyhow::Result<TrainStatus> {
     let target = point.config.ppo.iterations as u64;
     let checkpoint = dir.join(CHECKPOINT_FILE);
     if checkpoint.is_file() {
         let config_path = dir.join(CONFIG_FILE);
-        let mut stored = TrainConfig::load(&config_path)?;
-        stored.ppo.iterations = point.config.ppo.iterations;
-        if stored != point.config {
+        let stored = TrainConfig::load(&config_path)?;
+        if comparable(&stored, &config_path) != comparable(&point.config, &config_path) {
             bail!(
                 "{}: holds a run with a different configuration than grid point {}; remove the folder \
                  or rename the experiment",
@@ -279,42 +391,30 @@ fn ensure_trained(
         if done >= target {
             return Ok(TrainStatus::Done);
         }
+        // Resuming checks the stored checksums of the model and imitation files.
         super::train::run(TrainArgs {
             resume: Some(dir.to_path_buf()),
             iterations: Some(point.config.ppo.iterations),
+            allow_changed_inputs,
             ..TrainArgs::default()
         })?;
         return Ok(TrainStatus::Resumed { from: done });
     }
-    let c = &point.config;
-    super::train::run(TrainArgs {
-        config: base_file.map(Path::to_path_buf),
-        env: Some(c.env),
-        obs: Some(c.obs),
-        policy: Some(c.ppo.policy),
-        categories: Some(c.ppo.categories),
-        hidden: Some(c.ppo.hidden_width),
-        layers: Some(c.ppo.hidden_layers),
-        iterations: Some(c.ppo.iterations),
-        workers: Some(c.ppo.num_envs),
-        steps: Some(c.ppo.num_steps),
-        minibatch: Some(c.ppo.minibatch_size),
-        seed: Some(c.ppo.seed),
-        checkpoint_every: Some(c.checkpoint_every),
-        predictor: c.predictor.clone(),
-        out: Some(dir.to_path_buf()),
-        ..TrainArgs::default()
-    })?;
-    let written = TrainConfig::load(&dir.join(CONFIG_FILE))?;
-    if written != point.config {
-        bail!(
-            "{}: tfa train resolved a different configuration than grid point {} (a base-file field the \
-             grid cannot express?)",
-            dir.join(CONFIG_FILE).display(),
-            point.name
-        );
-    }
+    super::train::train_new(point.config.clone(), dir)?;
     Ok(TrainStatus::Trained)
+}
+
+/// What must agree between a point and the run in its folder: everything but the iteration count
+/// (a run may be extended) and the input checksums (checked on resume, with their own message). A
+/// run from before environments were stored compares as the built-in environment.
+fn comparable(config: &TrainConfig, config_path: &Path) -> TrainConfig {
+    let mut c = config.clone();
+    c.ppo.iterations = 0;
+    c.environment_inputs = None;
+    if c.env == super::train::EnvKind::Gait && c.environment.is_none() {
+        c.environment = Some(c.run_environment(config_path));
+    }
+    c
 }
 
 /// The resolved grid as written to `config.toml`.
@@ -354,7 +454,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             points.len(),
             run_dir.display()
         );
-        let status = ensure_trained(point, &run_dir, spec.base.as_deref())
+        let status = ensure_trained(point, &run_dir, args.allow_changed_inputs)
             .with_context(|| format!("grid point {}", point.name))?;
         match status {
             TrainStatus::Done => println!(
@@ -383,6 +483,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             out: None,
             env_config: None,
             predictor: None,
+            allow_changed_inputs: args.allow_changed_inputs,
         })
         .with_context(|| format!("evaluating grid point {}", point.name))?;
         outcomes.push((point, outcome));
@@ -566,6 +667,43 @@ mod tests {
         let s = spec("name = \"x\"\n[grid]\nhidden = [8, 8]\n").unwrap();
         let e = points(&s, &TrainConfig::thesis()).unwrap_err().to_string();
         assert!(e.contains("appears twice"), "{e}");
+    }
+
+    #[test]
+    fn env_variants_prefix_the_points_and_set_single_fields() {
+        let s = spec(
+            "name = \"x\"\n[grid]\nobs = [\"complete\", \"reduced\"]\n\
+             [[grid.env]]\nname = \"thesis\"\n\
+             [[grid.env]]\nname = \"rs\"\nset.episode.random_start = true\nset.imitation = \"data/AB06-walk.csv\"\n",
+        )
+        .unwrap();
+        let p = points(&s, &TrainConfig::thesis()).unwrap();
+        let names: Vec<&str> = p.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "thesis-complete-k5-h228-s1",
+                "thesis-reduced-k5-h228-s1",
+                "rs-complete-k5-h228-s1",
+                "rs-reduced-k5-h228-s1"
+            ]
+        );
+        let env = |i: usize| p[i].config.environment.clone().unwrap();
+        assert_eq!(env(0), gait_env::EnvConfig::thesis());
+        assert_eq!(env(1).obs, gait_env::ObsLayout::Reduced);
+        assert!(env(2).episode.random_start && !env(0).episode.random_start);
+        assert_eq!(env(3).imitation, PathBuf::from("data/AB06-walk.csv"));
+        assert_eq!(p[0].config.ppo, p[2].config.ppo);
+        for bad in [
+            "[[grid.env]]\nname = \"a/b\"\n",
+            "[[grid.env]]\nname = \"a\"\n[[grid.env]]\nname = \"a\"\n",
+            "[[grid.env]]\nname = \"a\"\nset.obs = \"reduced\"\n",
+            "[[grid.env]]\nname = \"a\"\nset.reward.goal_wieght = 1.0\n",
+        ] {
+            let s = spec(&format!("name = \"x\"\n[grid]\n{bad}")).unwrap();
+            let e = format!("{:#}", points(&s, &TrainConfig::thesis()).unwrap_err());
+            assert!(e.contains("grid.env") && !e.contains('\n'), "{bad}: {e}");
+        }
     }
 
     /// The combined outputs of points with gait cycles: the imitation data's own record stands in

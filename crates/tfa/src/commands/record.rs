@@ -8,8 +8,8 @@ use gait_env::record::Recorder;
 use gait_env::rollout::run_episodes;
 use gait_env::{GaitEnv, ObsLayout};
 
-use super::env_check::{baseline_policy, load_spec};
-use crate::policy::{CheckpointPolicy, TrainedRun, env_obs};
+use super::env_check::{DEFAULT_ENV_CONFIG, baseline_policy, load_spec, spec_with_predictor};
+use crate::policy::{CheckpointPolicy, TrainedRun, env_obs, run_environment};
 
 /// Flags of `tfa record`.
 #[derive(clap::Args)]
@@ -29,9 +29,10 @@ pub struct RecordArgs {
     /// Also write the coordinates as an OpenSim motion file (`.mot`).
     #[arg(long)]
     pub mot: Option<PathBuf>,
-    /// Environment config (TOML, every field given).
-    #[arg(long, default_value = "configs/env.toml")]
-    pub config: PathBuf,
+    /// Environment config (TOML, every field given). Default: for a trained run the one it was
+    /// trained with (its config.toml), otherwise configs/env.toml.
+    #[arg(long, alias = "env-config")]
+    pub config: Option<PathBuf>,
     /// Override the config's observation layout (complete, reduced, augmented; default for a
     /// trained run: the run's).
     #[arg(long)]
@@ -42,6 +43,9 @@ pub struct RecordArgs {
     /// Muscle-predictor file for augmented observations (default for a trained run: the run's).
     #[arg(long)]
     pub predictor: Option<PathBuf>,
+    /// Go on although the trained run's model or imitation file changed since training.
+    #[arg(long)]
+    pub allow_changed_inputs: bool,
 }
 
 /// Records the episodes.
@@ -73,8 +77,24 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         .predictor
         .clone()
         .or(run.as_ref().and_then(|r| r.config.predictor.clone()));
-    let spec = load_spec(&args.config, obs, predictor.as_deref())
-        .with_context(|| format!("record ({})", args.config.display()))?;
+    let spec = match &run {
+        None => {
+            let config = args
+                .config
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(DEFAULT_ENV_CONFIG));
+            load_spec(&config, obs, predictor.as_deref())
+                .with_context(|| format!("record ({})", config.display()))?
+        }
+        Some(run) => {
+            let mut config =
+                run_environment(run, args.config.as_deref(), args.allow_changed_inputs)?;
+            if let Some(obs) = obs {
+                config.obs = obs;
+            }
+            spec_with_predictor(config, predictor.as_deref()).context("record")?
+        }
+    };
     let mut policy: Box<dyn gait_env::Policy> = match &run {
         None => baseline_policy(&args.policy, &spec, args.seed)?,
         Some(run) => Box::new(CheckpointPolicy::load(

@@ -129,10 +129,9 @@ pub struct WarmStartData {
     pub frames: (usize, usize),
 }
 
-/// Builds [`WarmStartData`] for the thesis environment with observation layout `obs`.
-pub fn warm_start_dataset(obs: gait_env::ObsLayout) -> anyhow::Result<WarmStartData> {
-    let mut env_config = gait_env::EnvConfig::thesis();
-    env_config.obs = obs;
+/// Builds [`WarmStartData`] for the environment `env_config` (the run's: its model, imitation
+/// motion and observation layout).
+pub fn warm_start_dataset(env_config: gait_env::EnvConfig) -> anyhow::Result<WarmStartData> {
     let spec = gait_env::EnvSpec::load(env_config, None).context("loading the gait environment")?;
     let model = spec.plan().model.clone();
     let mut motion = spec.imitation().motion().clone();

@@ -6,6 +6,15 @@
 //! or with `--resume DIR` the run's own `DIR/config.toml`, then the flags on top. The resolved
 //! configuration is written to `<out>/config.toml`; `ppo::run` writes `metrics.csv`,
 //! `checkpoint.bin` and `learning_curve.png` next to it.
+//!
+//! The gait environment (format of `configs/env.toml`) is, first found: `--env-config FILE`; the
+//! training config's `env_config = "FILE"`; its `[environment]` table (every field, as a run's
+//! `config.toml` stores it, so a run's config can start a new run); the built-in `configs/env.toml`.
+//! The run stores the resolved `[environment]` (its `obs` is the training config's) and
+//! `[environment_inputs]` (source file, checksums of the model and imitation files,
+//! [`crate::run_env`]); `--resume` uses the stored one and refuses changed files unless
+//! `--allow-changed-inputs`. A run from before this (no `[environment]`) resumes with the built-in
+//! one, with a note.
 
 use std::path::{Path, PathBuf};
 
@@ -16,6 +25,8 @@ use ppo::{
     run::{CONFIG_FILE, RunOptions, train_in_dir},
 };
 use serde::{Deserialize, Serialize};
+
+use crate::run_env::{EnvInputs, check_unchanged};
 
 /// Which environment to train on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -70,8 +81,21 @@ pub struct TrainConfig {
     /// `<out>/predictor.bin`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub predictor: Option<PathBuf>,
+    /// Gait environment file (format of `configs/env.toml`), read into `environment` when a run
+    /// starts; give this or `[environment]`, not both. Never stored in a run (see
+    /// `environment_inputs.source`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub env_config: Option<PathBuf>,
     /// PPO hyper-parameters.
     pub ppo: PpoConfig,
+    /// The gait environment, every field (`tfa train` stores the resolved one; its `obs` is
+    /// replaced by the training config's). Absent: the built-in `configs/env.toml`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub environment: Option<gait_env::EnvConfig>,
+    /// Where the stored `environment` came from and the checksums of its files (written by
+    /// `tfa train`; ignored when a run's config starts a new run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub environment_inputs: Option<EnvInputs>,
 }
 
 impl TrainConfig {
@@ -84,8 +108,36 @@ impl TrainConfig {
     pub fn load(path: &Path) -> anyhow::Result<Self> {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        toml::from_str(&text)
-            .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message().trim()))
+        let config: TrainConfig = toml::from_str(&text)
+            .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message().trim()))?;
+        if config.env_config.is_some() && config.environment.is_some() {
+            bail!(
+                "{}: both env_config and [environment]: give one (a file, or every field inline)",
+                path.display()
+            );
+        }
+        if let Some(env) = &config.environment {
+            env.validate(path)?;
+        }
+        Ok(config)
+    }
+
+    /// The gait environment of a stored run: its `[environment]` with `obs` = the run's, or for a
+    /// run from before environments were stored, the built-in one (with a note on stderr).
+    /// `config_path` is the run's `config.toml`.
+    pub fn run_environment(&self, config_path: &Path) -> gait_env::EnvConfig {
+        let mut env = match &self.environment {
+            Some(env) => env.clone(),
+            None => {
+                eprintln!(
+                    "tfa: note: {} records no environment (a run from before tfa stored it); using the built-in thesis environment (configs/env.toml)",
+                    config_path.display()
+                );
+                gait_env::EnvConfig::thesis()
+            }
+        };
+        env.obs = crate::policy::env_obs(self.obs);
+        env
     }
 }
 
@@ -143,6 +195,14 @@ pub struct TrainArgs {
     /// Policy initialisation: random (default) or static-opt (behaviour-cloning warm start).
     #[arg(long, value_enum, conflicts_with = "resume")]
     pub init: Option<InitKind>,
+    /// Gait environment file (format of configs/env.toml; default: the training config's
+    /// env_config or [environment], else the built-in configs/env.toml). Not with --resume: a run
+    /// resumes in the environment it stored.
+    #[arg(long, conflicts_with = "resume")]
+    pub env_config: Option<PathBuf>,
+    /// With --resume: go on although the model or imitation file changed since training.
+    #[arg(long)]
+    pub allow_changed_inputs: bool,
 }
 
 fn parse_policy(s: &str) -> Result<PolicyKind, String> {
@@ -162,10 +222,13 @@ fn resolve(args: &TrainArgs) -> anyhow::Result<(TrainConfig, PathBuf, bool)> {
             true,
         ),
         (None, Some(out)) => {
-            let base = match &args.config {
+            let mut base = match &args.config {
                 Some(path) => TrainConfig::load(path)?,
                 None => TrainConfig::thesis(),
             };
+            if let Some(path) = &args.env_config {
+                (base.env_config, base.environment) = (Some(path.clone()), None);
+            }
             (base, out.clone(), false)
         }
         (None, None) => bail!("either --out or --resume is required"),
@@ -204,7 +267,84 @@ fn resolve(args: &TrainArgs) -> anyhow::Result<(TrainConfig, PathBuf, bool)> {
             dir.join(CONFIG_FILE).display()
         );
     }
+    if resume {
+        resume_environment(
+            &mut config,
+            &dir.join(CONFIG_FILE),
+            args.allow_changed_inputs,
+        )?;
+    } else {
+        resolve_environment(&mut config, args.config.as_deref())?;
+    }
     Ok((config, dir, resume))
+}
+
+/// A new run's environment: `env_config` (file) or `[environment]` (from `config_file`, or the
+/// built-in one), with the training config's `obs`, and its source in `environment_inputs`
+/// (checksums: [`record_checksums`], when training starts). Non-gait runs store none.
+pub fn resolve_environment(
+    config: &mut TrainConfig,
+    config_file: Option<&Path>,
+) -> anyhow::Result<()> {
+    if config.env != EnvKind::Gait {
+        if let Some(path) = &config.env_config {
+            bail!(
+                "env_config {}: only the gait environment reads an environment file (env = {:?})",
+                path.display(),
+                config.env
+            );
+        }
+        (config.environment, config.environment_inputs) = (None, None);
+        return Ok(());
+    }
+    let (mut env, source) = match (config.env_config.take(), config.environment.take()) {
+        (Some(path), _) => (gait_env::EnvConfig::from_file(&path)?, Some(path)),
+        (None, Some(env)) => {
+            // Inline: its source is the training config; a run's config handed on keeps the
+            // source that run recorded.
+            let source = match &config.environment_inputs {
+                Some(inputs) => inputs.source.clone(),
+                None => config_file.map(Path::to_path_buf),
+            };
+            (env, source)
+        }
+        (None, None) => (gait_env::EnvConfig::thesis(), None),
+    };
+    env.obs = crate::policy::env_obs(config.obs);
+    config.environment_inputs = Some(EnvInputs {
+        source,
+        checksums: Default::default(),
+    });
+    config.environment = Some(env);
+    Ok(())
+}
+
+/// Takes the checksums of a new run's environment files (just before it trains, so they are those
+/// of the files it reads).
+pub fn record_checksums(config: &mut TrainConfig) -> anyhow::Result<()> {
+    if let (Some(env), Some(inputs)) = (&config.environment, &mut config.environment_inputs) {
+        *inputs = EnvInputs::of(env, inputs.source.take())?;
+    }
+    Ok(())
+}
+
+/// A resumed run's environment: the stored one, its files unchanged since training (or `allow`);
+/// a run from before environments were stored gets the built-in one (noted) and records it now.
+fn resume_environment(
+    config: &mut TrainConfig,
+    config_path: &Path,
+    allow: bool,
+) -> anyhow::Result<()> {
+    if config.env != EnvKind::Gait {
+        return Ok(());
+    }
+    let env = config.run_environment(config_path);
+    match &config.environment_inputs {
+        Some(inputs) => check_unchanged(inputs, &env, config_path, allow)?,
+        None => config.environment_inputs = Some(EnvInputs::of(&env, None)?),
+    }
+    config.environment = Some(env);
+    Ok(())
 }
 
 /// The environment named by the configuration.
@@ -212,7 +352,11 @@ fn make_env(config: &TrainConfig) -> anyhow::Result<Box<dyn VecEnvironment>> {
     let n = config.ppo.num_envs;
     Ok(match config.env {
         EnvKind::Gait => Box::new(GaitAdapter::new(
-            config.obs,
+            config.environment.clone().unwrap_or_else(|| {
+                let mut env = gait_env::EnvConfig::thesis();
+                env.obs = crate::policy::env_obs(config.obs);
+                env
+            }),
             config.predictor.as_deref(),
             n,
         )?),
@@ -221,9 +365,8 @@ fn make_env(config: &TrainConfig) -> anyhow::Result<Box<dyn VecEnvironment>> {
     })
 }
 
-/// `gait_env::VecEnv` seen through `ppo::VecEnvironment` (f32 ↔ f64, status mapping). The
-/// environment configuration is the embedded thesis one (`configs/env.toml`) with `obs` from the
-/// training configuration. Its snapshot (every environment's simulator and episode state, JSON) is
+/// `gait_env::VecEnv` seen through `ppo::VecEnvironment` (f32 ↔ f64, status mapping), for the
+/// run's resolved environment configuration. Its snapshot (every environment's simulator and episode state, JSON) is
 /// stored in the checkpoint, so `--resume` continues exactly.
 struct GaitAdapter {
     inner: gait_env::VecEnv,
@@ -232,16 +375,15 @@ struct GaitAdapter {
 }
 
 impl GaitAdapter {
-    fn new(obs: ObsLayout, predictor: Option<&Path>, num_envs: usize) -> anyhow::Result<Self> {
-        let mut env_config = gait_env::EnvConfig::thesis();
-        env_config.obs = match obs {
-            ObsLayout::Complete => gait_env::ObsLayout::Complete,
-            ObsLayout::Reduced => gait_env::ObsLayout::Reduced,
-            ObsLayout::Augmented => gait_env::ObsLayout::Augmented,
-        };
+    fn new(
+        env_config: gait_env::EnvConfig,
+        predictor: Option<&Path>,
+        num_envs: usize,
+    ) -> anyhow::Result<Self> {
         // Read only for `augmented` (the thesis config names one for every layout); without a
         // predictor file, `augmented` fails in `EnvSpec::load` with how to make one.
-        let predictor = match predictor.filter(|_| obs == ObsLayout::Augmented) {
+        let augmented = env_config.obs == gait_env::ObsLayout::Augmented;
+        let predictor = match predictor.filter(|_| augmented) {
             Some(path) => Some(
                 muscle_predictor::Predictor::load_for_env(path)
                     .with_context(|| format!("loading the muscle predictor {}", path.display()))?,
@@ -384,9 +526,26 @@ pub fn train_env(
     Ok(())
 }
 
+/// Trains a new run in `dir` from a configuration built in code (`tfa experiment`'s points): its
+/// environment is resolved as for `tfa train --out` ([`resolve_environment`]: an inline
+/// `environment` keeps the source its `environment_inputs` names), the checksums taken now.
+pub fn train_new(mut config: TrainConfig, dir: &Path) -> anyhow::Result<()> {
+    config
+        .ppo
+        .validate()
+        .context("invalid training configuration")?;
+    resolve_environment(&mut config, None)?;
+    record_checksums(&mut config)?;
+    let env = make_env(&config)?;
+    train_env(&config, env, dir, false)
+}
+
 /// Runs `tfa train`.
 pub fn run(args: TrainArgs) -> anyhow::Result<()> {
-    let (config, dir, resume) = resolve(&args)?;
+    let (mut config, dir, resume) = resolve(&args)?;
+    if !resume {
+        record_checksums(&mut config)?;
+    }
     let mut env = make_env(&config)?;
     if args.init == Some(InitKind::StaticOpt) {
         warm_start(&config, env.as_mut(), &dir)?;
@@ -406,12 +565,11 @@ fn warm_start(
     if config.env != EnvKind::Gait {
         bail!("--init static-opt needs --env gait");
     }
-    let obs = match config.obs {
-        ObsLayout::Complete => gait_env::ObsLayout::Complete,
-        ObsLayout::Reduced => gait_env::ObsLayout::Reduced,
-        ObsLayout::Augmented => gait_env::ObsLayout::Augmented,
-    };
-    let data = super::static_opt::warm_start_dataset(obs)?;
+    let env_config = config
+        .environment
+        .clone()
+        .context("the run's environment is resolved before the warm start")?;
+    let data = super::static_opt::warm_start_dataset(env_config)?;
     let bc = ppo::behaviour_cloning::BcConfig {
         seed: config.ppo.seed,
         ..Default::default()
