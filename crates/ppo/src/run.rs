@@ -1,8 +1,10 @@
 //! A run directory: `metrics.csv` (one row per iteration, rewritten atomically), `checkpoint.bin`
-//! every `checkpoint_every` iterations and at the end (atomically), and `learning_curve.png`
-//! (redrawn with each checkpoint). The caller writes the resolved `config.toml`.
+//! after the first iteration, every `checkpoint_every` iterations, when asked to stop and at the
+//! end (atomically), and `learning_curve.png` (redrawn with each checkpoint). The caller writes the
+//! resolved `config.toml`.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::{
     PpoConfig, PpoError, Trainer,
@@ -21,7 +23,7 @@ pub const CURVE_FILE: &str = "learning_curve.png";
 pub const CONFIG_FILE: &str = "config.toml";
 
 /// Options of a run.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct RunOptions {
     /// Directory of the run.
     pub dir: PathBuf,
@@ -31,6 +33,9 @@ pub struct RunOptions {
     pub checkpoint_every: u64,
     /// Title of the learning-curve figure.
     pub title: String,
+    /// When set (e.g. by a SIGINT/SIGTERM handler), training stops after the current iteration
+    /// with a checkpoint; [`train_in_dir`] then returns before `iterations`.
+    pub stop: Option<&'static AtomicBool>,
 }
 
 fn run_err(path: &Path, e: impl std::fmt::Display) -> PpoError {
@@ -77,7 +82,8 @@ fn write_metrics(path: &Path, history: &[IterationMetrics]) -> Result<(), PpoErr
 }
 
 /// Trains in a run directory (fresh or resumed), calling `progress` after every iteration.
-/// Returns the trainer and the full metrics history.
+/// Returns the trainer and the full metrics history; `trainer.iteration` is below
+/// `config.iterations` when `options.stop` ended it early (with a checkpoint of that iteration).
 pub fn train_in_dir(
     config: &PpoConfig,
     env: &mut dyn VecEnvironment,
@@ -110,11 +116,21 @@ pub fn train_in_dir(
         let m = trainer.iteration(env)?;
         history.push(m.clone());
         write_metrics(&metrics_path, &history)?;
-        if (every > 0 && m.iteration % every == 0) || m.iteration == total {
+        let stop = options.stop.is_some_and(|s| s.load(Ordering::SeqCst));
+        // The first iteration is checkpointed too, so a run stopped before `checkpoint_every`
+        // iterations still resumes.
+        if (every > 0 && m.iteration % every == 0)
+            || m.iteration == total
+            || m.iteration == 1
+            || stop
+        {
             trainer.save_checkpoint(env, &ckpt)?;
             plot::learning_curve(&curve, &history, &options.title)?;
         }
         progress(&m);
+        if stop {
+            break;
+        }
     }
     Ok((trainer, history))
 }

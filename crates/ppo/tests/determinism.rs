@@ -64,6 +64,7 @@ fn resume_continues_exactly() {
             resume,
             checkpoint_every: 1,
             title: "test".into(),
+            stop: None,
         };
         let mut env = SerialVecEnv::<CartPole>::new(full.num_envs, 500);
         let (straight, straight_metrics) =
@@ -136,4 +137,47 @@ fn resume_continues_exactly() {
             std::fs::remove_dir_all(d).unwrap();
         }
     }
+}
+
+/// Issue 15 part 2: the first iteration is checkpointed whatever `checkpoint_every`, and a stop
+/// request ends training after the current iteration with a checkpoint of it (so a run interrupted
+/// by SIGINT/SIGTERM resumes from there).
+#[test]
+fn first_iteration_and_stop_request_are_checkpointed() {
+    static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    let config = PpoConfig {
+        iterations: 50,
+        ..config(PolicyKind::Categorical)
+    };
+    let dir = temp_dir("stop");
+    let options = RunOptions {
+        dir: dir.clone(),
+        resume: false,
+        checkpoint_every: 0,
+        title: "test".into(),
+        stop: Some(&STOP),
+    };
+    let checkpoint = dir.join(ppo::run::CHECKPOINT_FILE);
+    let mut env = SerialVecEnv::<CartPole>::new(config.num_envs, 500);
+    let mut seen = Vec::new();
+    let (trainer, history) = train_in_dir(&config, &mut env, &options, &mut |m| {
+        seen.push((
+            m.iteration,
+            ppo::inference::checkpoint_progress(&checkpoint).ok(),
+        ));
+        if m.iteration == 3 {
+            STOP.store(true, std::sync::atomic::Ordering::SeqCst);
+        }
+    })
+    .unwrap();
+    assert_eq!(seen[0].1.map(|p| p.0), Some(1), "{seen:?}");
+    assert_eq!(
+        seen[1].1.map(|p| p.0),
+        Some(1),
+        "no checkpoint at 2: {seen:?}"
+    );
+    assert_eq!((trainer.iteration, history.len()), (4, 4));
+    let (done, _) = ppo::inference::checkpoint_progress(&checkpoint).unwrap();
+    assert_eq!(done, 4, "the stopped iteration is checkpointed");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

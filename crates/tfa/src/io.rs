@@ -53,3 +53,59 @@ pub fn parse_dynamics(text: &str) -> Result<musculo::sim::DynamicsBackend, Strin
         )),
     }
 }
+
+/// The files a training run folder holds (`ppo::run`, and `config.toml` written by `tfa train`).
+const RUN_FILES: [&str; 4] = [
+    ppo::run::CONFIG_FILE,
+    ppo::run::METRICS_FILE,
+    ppo::run::CHECKPOINT_FILE,
+    ppo::run::CURVE_FILE,
+];
+
+/// The training-run files `dir` holds: `checkpoint.bin`, `metrics.csv`, `learning_curve.png`, and
+/// `config.toml` when it is a training configuration (an evaluation folder's `config.toml` is not).
+pub fn run_files_in(dir: &Path) -> Vec<&'static str> {
+    RUN_FILES
+        .into_iter()
+        .filter(|name| {
+            let path = dir.join(name);
+            if *name == ppo::run::CONFIG_FILE {
+                path.is_file() && crate::commands::train::TrainConfig::load(&path).is_ok()
+            } else {
+                path.exists()
+            }
+        })
+        .collect()
+}
+
+/// Refuses an output folder (`flag`, e.g. `--out`) that holds a training run: its config,
+/// metrics and checkpoint are written only by that run's own `tfa train --resume`.
+pub fn refuse_run_folder(dir: &Path, flag: &str) -> anyhow::Result<()> {
+    let found = run_files_in(dir);
+    if found.is_empty() {
+        return Ok(());
+    }
+    anyhow::bail!(
+        "{flag} {}: holds a training run ({}); its files are written only by `tfa train --resume {}`: choose another folder",
+        dir.display(),
+        found.join(", "),
+        dir.display()
+    )
+}
+
+/// Refuses an output file (`flag`) that would replace one of a training run's own files
+/// (`runs/X/config.toml`, `metrics.csv`, ...). Side files (`<out>.config.toml`) never do.
+pub fn refuse_run_file(path: &Path, flag: &str) -> anyhow::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    if run_files_in(dir).contains(&name) {
+        anyhow::bail!(
+            "{flag} {}: is a training run's own file; write the output elsewhere",
+            path.display()
+        );
+    }
+    Ok(())
+}

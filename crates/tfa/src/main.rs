@@ -5,6 +5,7 @@ mod commands;
 mod io;
 mod policy;
 mod run_env;
+mod signals;
 
 use clap::{Parser, Subcommand};
 

@@ -344,6 +344,7 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalOutcome> {
     )?;
     let template = CheckpointPolicy::load(&run.checkpoint, &spec, args.deterministic, args.seed)?;
     let out_dir = args.out.clone().unwrap_or_else(|| run.dir.join("eval"));
+    crate::io::refuse_run_folder(&out_dir, "--out")?;
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
 
     let plan = RecordPlan::new(spec.plan())?;

@@ -376,8 +376,8 @@ fn ensure_trained(
 ) -> anyhow::Result<TrainStatus> {
     let target = point.config.ppo.iterations as u64;
     let checkpoint = dir.join(CHECKPOINT_FILE);
-    if checkpoint.is_file() {
-        let config_path = dir.join(CONFIG_FILE);
+    let config_path = dir.join(CONFIG_FILE);
+    if checkpoint.is_file() || config_path.is_file() {
         let stored = TrainConfig::load(&config_path)?;
         if comparable(&stored, &config_path) != comparable(&point.config, &config_path) {
             bail!(
@@ -387,7 +387,11 @@ fn ensure_trained(
                 point.name
             );
         }
-        let (done, _) = checkpoint_progress(&checkpoint)?;
+        // No checkpoint yet (stopped during its first iteration): `--resume` starts it over.
+        let done = match checkpoint.is_file() {
+            true => checkpoint_progress(&checkpoint)?.0,
+            false => 0,
+        };
         if done >= target {
             return Ok(TrainStatus::Done);
         }
@@ -437,6 +441,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     };
     let points = points(&spec, &base).with_context(|| args.grid.display().to_string())?;
     let dir = spec.root.join(&spec.name);
+    crate::io::refuse_run_folder(&dir, "root/name")?;
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let resolved = Resolved {
         spec: &spec,

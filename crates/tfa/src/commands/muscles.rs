@@ -49,6 +49,7 @@ struct ResolvedConfig<'a> {
 
 /// Runs `tfa muscles`.
 pub fn run(args: MusclesArgs) -> anyhow::Result<()> {
+    crate::io::refuse_run_file(&args.out, "--out")?;
     let model = load_model(&args.model)?;
     let mut motion = Motion::read(&args.motion, &model).context("reading the motion")?;
     let overridden = motion.hold_locked_coordinates(&model);

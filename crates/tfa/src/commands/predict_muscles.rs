@@ -153,6 +153,7 @@ fn run_collect(args: CollectArgs) -> anyhow::Result<()> {
     }
     config.validate(&args.common.config)?;
     let env_config = collection_env_config(&config)?;
+    crate::io::refuse_run_file(&args.out, "--out")?;
     let mut config_path = args.out.as_os_str().to_owned();
     config_path.push(".config.toml");
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -226,6 +227,7 @@ fn run_cv(args: CvArgs) -> anyhow::Result<()> {
         args.rows.is_none_or(|r| r > 0),
         "--rows 0: expected a positive number of training rows"
     );
+    crate::io::refuse_run_folder(&args.out, "--out")?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     write(
@@ -304,6 +306,7 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
         max_epochs > 0,
         "--max-epochs 0: expected at least one epoch"
     );
+    crate::io::refuse_run_folder(&args.out, "--out")?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     write(

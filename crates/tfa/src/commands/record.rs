@@ -1,5 +1,6 @@
 //! `tfa record`: run episodes under a policy and write an MCAP file for Foxglove (3-D scene + plot
-//! channel), optionally an OpenSim `.mot`, and the resolved config (`config.toml`) next to them.
+//! channel), optionally an OpenSim `.mot`, and the resolved environment config next to each
+//! (`<out>.config.toml`).
 
 use std::path::{Path, PathBuf};
 
@@ -59,12 +60,14 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         "--out {}: expected a .mcap file",
         args.out.display()
     );
+    crate::io::refuse_run_file(&args.out, "--out")?;
     if let Some(mot) = &args.mot {
         anyhow::ensure!(
             mot.extension().is_some_and(|e| e == "mot"),
             "--mot {}: expected a .mot file",
             mot.display()
         );
+        crate::io::refuse_run_file(mot, "--mot")?;
     }
     let run = match args.policy.as_str() {
         "zero" | "random" => None,
@@ -126,7 +129,11 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         },
     )?;
     let counts = recorder.finish(&env, args.mot.as_deref())?;
-    crate::io::write_atomic(&folder.join("config.toml"), &config_toml)?;
+    // Next to each output, never `config.toml` in its folder (which may be a run's own).
+    crate::io::write_atomic(&crate::io::config_path_for(&args.out), &config_toml)?;
+    if let Some(mot) = &args.mot {
+        crate::io::write_atomic(&crate::io::config_path_for(mot), &config_toml)?;
+    }
     println!(
         "recorded {} episode(s), {} steps: {} ({} scene + {} state messages){}",
         stats.episodes.len(),

@@ -167,6 +167,7 @@ fn report(label: &str, model: &Model, motion: &Motion) -> anyhow::Result<()> {
 
 /// Runs `tfa reference`.
 pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
+    crate::io::refuse_run_file(&args.out, "--out")?;
     let model = load_model(&args.model)?;
     let mut config = match &args.config {
         Some(path) => {

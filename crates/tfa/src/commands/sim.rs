@@ -179,6 +179,7 @@ fn row(sim: &Sim, out: &mut String) {
 
 /// Runs `tfa sim`.
 pub fn run(args: SimArgs) -> anyhow::Result<()> {
+    crate::io::refuse_run_file(&args.out, "--out")?;
     let model = Arc::new(load_model(&args.model)?);
     let (motion_path, frame) = parse_init(&args.init)?;
     let motion = Motion::read(&motion_path, &model).context("reading the initial-state motion")?;

@@ -61,6 +61,10 @@ struct ResolvedConfig {
 
 /// Runs `tfa static-opt`.
 pub fn run(args: StaticOptArgs) -> anyhow::Result<()> {
+    crate::io::refuse_run_file(&args.out, "--out")?;
+    if let Some(id_out) = &args.id_out {
+        crate::io::refuse_run_file(id_out, "--id-out")?;
+    }
     let model = Arc::new(load_model(&args.model)?);
     let mut motion = Motion::read(&args.motion, &model).context("reading the motion")?;
     motion.hold_locked_coordinates(&model);

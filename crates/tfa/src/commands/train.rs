@@ -22,7 +22,7 @@ use anyhow::{Context, bail};
 use ppo::{
     PolicyKind, PpoConfig, VecEnvironment,
     envs::{CartPole, Pendulum, SerialVecEnv},
-    run::{CONFIG_FILE, RunOptions, train_in_dir},
+    run::{CHECKPOINT_FILE, CONFIG_FILE, RunOptions, train_in_dir},
 };
 use serde::{Deserialize, Serialize};
 
@@ -216,11 +216,20 @@ fn parse_policy(s: &str) -> Result<PolicyKind, String> {
 /// The base configuration with the flags applied.
 fn resolve(args: &TrainArgs) -> anyhow::Result<(TrainConfig, PathBuf, bool)> {
     let (mut config, dir, resume) = match (&args.resume, &args.out) {
-        (Some(dir), _) => (
-            TrainConfig::load(&dir.join(CONFIG_FILE))?,
-            dir.clone(),
-            true,
-        ),
+        (Some(dir), _) => {
+            if !dir.join(CONFIG_FILE).is_file() {
+                bail!(
+                    "--resume {}: not a training run (no {CONFIG_FILE}); start one with `tfa train --out {}`",
+                    dir.display(),
+                    dir.display()
+                );
+            }
+            (
+                TrainConfig::load(&dir.join(CONFIG_FILE))?,
+                dir.clone(),
+                true,
+            )
+        }
         (None, Some(out)) => {
             let mut base = match &args.config {
                 Some(path) => TrainConfig::load(path)?,
@@ -502,6 +511,7 @@ pub fn train_env(
             config.obs,
             config.ppo.categories
         ),
+        stop: Some(crate::signals::stop_on_signal()),
     };
     let fmt = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.1}"));
     let (trainer, history) = train_in_dir(&config.ppo, env.as_mut(), &options, &mut |m| {
@@ -515,6 +525,14 @@ pub fn train_env(
     })
     .with_context(|| format!("training in {}", dir.display()))?;
     bar.finish();
+    if trainer.iteration < total {
+        bail!(
+            "{}: stopped by a signal at iteration {} of {total} ({CHECKPOINT_FILE} written); continue with `tfa train --resume {}`",
+            dir.display(),
+            trainer.iteration,
+            dir.display()
+        );
+    }
     let last = history.iter().rev().find_map(|m| m.episodic_return);
     println!(
         "{}: {} iterations, {} steps, last mean episodic return {} (metrics.csv, checkpoint.bin, learning_curve.png)",
@@ -524,6 +542,28 @@ pub fn train_env(
         fmt(last)
     );
     Ok(())
+}
+
+/// Refuses `--out DIR` for a new run when DIR holds a run's files (nothing is written): a new
+/// run would replace its metrics and configuration.
+fn refuse_existing_run(dir: &Path) -> anyhow::Result<()> {
+    let found = crate::io::run_files_in(dir);
+    if found.is_empty() {
+        return Ok(());
+    }
+    let what = if found.contains(&CONFIG_FILE) {
+        format!(
+            "continue it with `tfa train --resume {}`, or choose another --out",
+            dir.display()
+        )
+    } else {
+        "choose another --out (or remove the folder to start over)".to_string()
+    };
+    bail!(
+        "--out {}: already holds a run ({}); {what}",
+        dir.display(),
+        found.join(", ")
+    )
 }
 
 /// Trains a new run in `dir` from a configuration built in code (`tfa experiment`'s points): its
@@ -542,7 +582,18 @@ pub fn train_new(mut config: TrainConfig, dir: &Path) -> anyhow::Result<()> {
 
 /// Runs `tfa train`.
 pub fn run(args: TrainArgs) -> anyhow::Result<()> {
-    let (mut config, dir, resume) = resolve(&args)?;
+    let (mut config, dir, mut resume) = resolve(&args)?;
+    if resume && !dir.join(CHECKPOINT_FILE).is_file() {
+        // Killed during its first iteration (every later one is checkpointed or re-run from the
+        // last checkpoint anyway): nothing to lose, so start it over with its own configuration.
+        eprintln!(
+            "tfa: note: {} has no {CHECKPOINT_FILE} yet (stopped during its first iteration): training it from iteration 0 with its {CONFIG_FILE}",
+            dir.display()
+        );
+        resume = false;
+    } else if !resume {
+        refuse_existing_run(&dir)?;
+    }
     if !resume {
         record_checksums(&mut config)?;
     }
