@@ -138,10 +138,41 @@ impl PpoConfig {
         self.num_envs * self.num_steps
     }
 
+    /// Bytes a [`crate::Trainer`] of this configuration allocates for an environment of `obs_dim`
+    /// observations and `action_dim` actuators, the environments themselves excluded: both
+    /// networks (f32 weights, gradients and two optimiser moments), the rollout buffer, the
+    /// per-environment vectors and the forward caches of a mini-batch and of the inference batch.
+    /// An estimate (within a factor of about 2), computed in `u128` so absurd sizes cannot
+    /// overflow: it lets a caller refuse a configuration before allocating it.
+    pub fn memory_estimate(&self, obs_dim: usize, action_dim: usize) -> u128 {
+        let (h, layers) = (self.hidden_width as u128, self.hidden_layers as u128);
+        let (obs, actions) = (obs_dim as u128, action_dim as u128);
+        let head = match self.policy {
+            PolicyKind::Categorical => actions * self.categories as u128,
+            PolicyKind::Gaussian => actions,
+        };
+        let params = |outputs: u128| {
+            obs * h + h + layers.saturating_sub(1) * (h * h + h) + h * outputs + outputs
+        };
+        const F32: u128 = 4;
+        let networks = (params(head) + params(1)) * F32 * 4;
+        let rows = (self.num_envs as u128) * (self.num_steps as u128);
+        // obs and stored actions (f32) plus six per-sample scalars (log-prob, reward, done, value,
+        // advantage, return) at up to 8 bytes.
+        let rollout = rows * ((obs + actions) * F32 + 6 * 8);
+        let envs = self.num_envs as u128 * (obs * 8 * 3 + actions * 8 + head * F32);
+        // Activations kept for the backward pass (pre- and post-activation of every layer) of
+        // both networks.
+        let batch = (self.minibatch_size as u128) + (self.num_envs as u128);
+        let caches = batch * (layers * h * 2 + head + obs) * F32 * 2;
+        networks + rollout + envs + caches
+    }
+
     /// Checks every field; the first problem is reported.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let err = |field, message: String| Err(ConfigError { field, message });
         let positive = [
+            ("iterations", self.iterations),
             ("num_envs", self.num_envs),
             ("num_steps", self.num_steps),
             ("hidden_layers", self.hidden_layers),
@@ -199,6 +230,25 @@ impl PpoConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn memory_estimate_of_the_thesis_and_of_absurd_sizes() {
+        let c = PpoConfig::default();
+        // Thesis: 91 observations, 17 actuators × 5 categories, 2 × 228 units, 15 360 samples.
+        let bytes = c.memory_estimate(91, 17);
+        // Networks ≈ 2 × 80 k parameters × 16 B ≈ 2.6 MB; rollout ≈ 15 360 × (108 × 4 + 48) ≈ 7.4 MB.
+        assert!((8_000_000..20_000_000).contains(&bytes), "{bytes}");
+        let huge = PpoConfig {
+            hidden_width: 100_000_000,
+            ..c.clone()
+        };
+        assert!(huge.memory_estimate(91, 17) > 1u128 << 50);
+        let many = PpoConfig {
+            num_envs: 100_000_000,
+            ..c
+        };
+        assert!(many.memory_estimate(91, 17) > 1u128 << 40);
+    }
 
     /// Pins the embedded file to Table 3.3 (a hand-written second copy on purpose: it catches
     /// accidental edits of `configs/thesis.toml`).

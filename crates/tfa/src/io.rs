@@ -109,3 +109,52 @@ pub fn refuse_run_file(path: &Path, flag: &str) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// Memory the system can give a new allocation now (`MemAvailable` of `/proc/meminfo`, bytes);
+/// `None` where that is not known (non-Linux), and then no check is made.
+pub fn available_memory() -> Option<u128> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u128 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// `bytes` in GB (10⁹ B), one decimal; scientific beyond a million GB.
+pub fn format_bytes(bytes: u128) -> String {
+    let gb = bytes as f64 / 1e9;
+    if gb >= 1e6 {
+        format!("{gb:.1e} GB")
+    } else if gb >= 0.1 {
+        format!("{gb:.1} GB")
+    } else {
+        format!("{:.1} MB", bytes as f64 / 1e6)
+    }
+}
+
+/// Refuses to start work estimated to need `bytes` when less memory is available (an allocation
+/// failure would abort the process mid-way, leaving half-made outputs). `what` says what needs
+/// it, `advice` which settings to reduce.
+pub fn check_memory(bytes: u128, what: &str, advice: &str) -> anyhow::Result<()> {
+    match available_memory() {
+        Some(available) if bytes > available => anyhow::bail!(
+            "{what} needs about {} of memory, {} is available: {advice}",
+            format_bytes(bytes),
+            format_bytes(available)
+        ),
+        _ => Ok(()),
+    }
+}
+
+/// Parses a count flag that must lie in `MIN..=MAX` (clap `value_parser = count::<1, 10000>`):
+/// every count a user gives is bounded, so none can exhaust memory or run for ever unnoticed.
+pub fn count<const MIN: usize, const MAX: usize>(text: &str) -> Result<usize, String> {
+    let n: usize = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{text}': expected a whole number in {MIN}..={MAX}"))?;
+    if (MIN..=MAX).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!("{n} not in {MIN}..={MAX}"))
+    }
+}

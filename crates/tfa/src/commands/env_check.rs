@@ -12,7 +12,7 @@ use gait_env::{EnvConfig, EnvSpec, GaitEnv, ObsLayout, Policy, RandomPolicy, Zer
 #[derive(clap::Args)]
 pub struct EnvCheckArgs {
     /// Number of episodes to run.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, value_parser = crate::io::count::<1, 1_000_000>)]
     pub episodes: usize,
     /// Baseline policy: `zero` (all controls 0) or `random` (uniform in each control's range).
     #[arg(long, default_value = "zero")]

@@ -60,8 +60,8 @@ pub struct EvalArgs {
     /// Run folder (config.toml + checkpoint.bin) or a checkpoint file.
     #[arg(long)]
     pub run: PathBuf,
-    /// Number of evaluation episodes.
-    #[arg(long, default_value_t = 50)]
+    /// Number of evaluation episodes, 1 to 10 000.
+    #[arg(long, default_value_t = 50, value_parser = crate::io::count::<1, 10_000>)]
     pub episodes: usize,
     /// Act with the most probable action (argmax per actuator) instead of sampling.
     #[arg(long)]
@@ -69,8 +69,9 @@ pub struct EvalArgs {
     /// Base seed of the episodes (environment and sampling).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Complete gait cycles per foot to analyse (thesis 50), from as many episodes as needed.
-    #[arg(long, default_value_t = 50)]
+    /// Complete gait cycles per foot to analyse (thesis 50), from as many episodes as needed; 1 to
+    /// 10 000.
+    #[arg(long, default_value_t = 50, value_parser = crate::io::count::<1, 10_000>)]
     pub cycles: usize,
     /// Output folder (default: <run>/eval).
     #[arg(long)]

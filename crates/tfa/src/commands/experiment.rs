@@ -229,10 +229,13 @@ impl ExperimentSpec {
                 spec.name
             );
         }
-        if spec.eval.episodes == 0 || spec.eval.cycles == 0 {
+        if !(1..=10_000).contains(&spec.eval.episodes) || !(1..=10_000).contains(&spec.eval.cycles)
+        {
             bail!(
-                "{}: [eval] episodes and cycles must be at least 1",
-                path.display()
+                "{}: [eval] episodes = {}, cycles = {}: each must be in 1..=10000",
+                path.display(),
+                spec.eval.episodes,
+                spec.eval.cycles
             );
         }
         Ok(spec)

@@ -45,16 +45,16 @@ struct Common {
     /// Override the config's base seed.
     #[arg(long)]
     seed: Option<u64>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads, 1 to 1024 (default: all cores).
+    #[arg(long, value_parser = crate::io::count::<1, 1024>)]
     threads: Option<usize>,
 }
 
 /// Flags of `collect`.
 #[derive(clap::Args)]
 struct CollectArgs {
-    /// Rows to collect (one per environment step).
-    #[arg(long, default_value_t = 2_000_000)]
+    /// Rows to collect (one per environment step), 1 to 100 000 000.
+    #[arg(long, default_value_t = 2_000_000, value_parser = clap::value_parser!(u64).range(1..=100_000_000))]
     steps: u64,
     /// Output dataset file.
     #[arg(long)]
@@ -62,8 +62,8 @@ struct CollectArgs {
     /// Continue an interrupted collection in --out (same settings required).
     #[arg(long)]
     resume: bool,
-    /// Override collect.num_envs.
-    #[arg(long)]
+    /// Override collect.num_envs (1 to 4096).
+    #[arg(long, value_parser = crate::io::count::<1, 4096>)]
     num_envs: Option<usize>,
     #[command(flatten)]
     common: Common,

@@ -21,8 +21,8 @@ pub struct RecordArgs {
     /// With a trained run: act with the most probable action instead of sampling (seeded by --seed).
     #[arg(long)]
     pub deterministic: bool,
-    /// Number of episodes to record.
-    #[arg(long, default_value_t = 1)]
+    /// Number of episodes to record, 1 to 10 000.
+    #[arg(long, default_value_t = 1, value_parser = crate::io::count::<1, 10_000>)]
     pub episodes: usize,
     /// Output MCAP file (`.mcap`).
     #[arg(long)]

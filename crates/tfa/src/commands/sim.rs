@@ -22,8 +22,8 @@ pub struct SimArgs {
     /// the file's `_speed` columns when present, else zero.
     #[arg(long)]
     pub init: String,
-    /// Raise the pelvis (pelvis_ty) by this many metres (e.g. 1.0 for an airborne run).
-    #[arg(long, default_value_t = 0.0)]
+    /// Raise the pelvis (pelvis_ty) by this many metres, 0 to 10 (e.g. 1.0 for an airborne run).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_raise, allow_negative_numbers = true)]
     pub raise: f64,
     /// Controls CSV: `time` + one column per actuator (OpenSim names: the muscles, then the coordinate
     /// actuators); row k is applied during control step k.
@@ -32,8 +32,8 @@ pub struct SimArgs {
     /// Output CSV (one row per step boundary t = 0, 0.01, …); the resolved inputs go to `<out>.config.toml`.
     #[arg(long)]
     pub out: PathBuf,
-    /// Substeps per 10-ms control step (default: the simulator's, 5).
-    #[arg(long)]
+    /// Substeps per 10-ms control step, 1 to 1000 (default: the simulator's, 5).
+    #[arg(long, value_parser = crate::io::count::<1, 1000>)]
     pub substeps: Option<usize>,
     /// Skeleton integrator: `tfa` (joint-space trapezoidal rule with adaptive halving, the default) or `rapier`.
     #[arg(long, value_parser = crate::io::parse_dynamics)]
@@ -52,9 +52,61 @@ struct Resolved {
     init_frame: usize,
     raise_m: f64,
     controls: String,
+    controls_clamped: usize,
     out: String,
     steps: usize,
     sim: SimConfig,
+}
+
+/// Largest `--raise` (m): far above any contact, and small enough for the integrator's scale.
+const MAX_RAISE_M: f64 = 10.0;
+
+/// Parses `--raise`: a finite height in `0..=MAX_RAISE_M` m (a negative raise pushes the feet
+/// into the ground, where the contact forces make the state diverge).
+fn parse_raise(text: &str) -> Result<f64, String> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{text}': expected a height in m"))?;
+    if (0.0..=MAX_RAISE_M).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{v} m not in 0..={MAX_RAISE_M} m (a negative raise puts the feet into the ground)"
+        ))
+    }
+}
+
+/// Controls outside their actuator's range (the simulator clamps them): how many, and the first.
+#[derive(Debug, Default, PartialEq)]
+struct OutOfRange {
+    count: usize,
+    first: Option<String>,
+}
+
+/// Counts the control values outside `ranges` (rows in `names` order; line k + 2 of `path`).
+fn out_of_range(
+    rows: &[Vec<f64>],
+    names: &[String],
+    ranges: &[(f64, f64)],
+    path: &std::path::Path,
+) -> OutOfRange {
+    let mut found = OutOfRange::default();
+    for (k, row) in rows.iter().enumerate() {
+        for ((&u, name), &(lo, hi)) in row.iter().zip(names).zip(ranges) {
+            if !(lo..=hi).contains(&u) {
+                found.count += 1;
+                found.first.get_or_insert_with(|| {
+                    format!(
+                        "{}: line {}, column `{name}` = {u}, range [{lo}, {hi}]",
+                        path.display(),
+                        k + 2
+                    )
+                });
+            }
+        }
+    }
+    found
 }
 
 /// Parses `<file>:<frame>`.
@@ -98,12 +150,13 @@ fn read_controls(path: &std::path::Path, names: &[String]) -> anyhow::Result<Vec
             .zip(names)
             .map(|(&c, name)| {
                 let text = record.get(c).unwrap_or("");
-                text.trim().parse::<f64>().map_err(|_| {
-                    anyhow::anyhow!(
-                        "{}: line {line}, column `{name}`: `{text}` is not a number",
+                match text.trim().parse::<f64>() {
+                    Ok(v) if v.is_finite() => Ok(v),
+                    _ => Err(anyhow::anyhow!(
+                        "{}: line {line}, column `{name}`: `{text}` is not a finite number",
                         path.display()
-                    )
-                })
+                    )),
+                }
             })
             .collect::<anyhow::Result<Vec<_>>>()?;
         rows.push(row);
@@ -215,6 +268,30 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     sim.reset(&init)
         .map_err(|e| anyhow::anyhow!("--init {}: {e}", args.init))?;
     let controls = read_controls(&args.controls, sim.plan().control_names())?;
+    let ranges: Vec<(f64, f64)> = model
+        .muscles
+        .iter()
+        .map(|m| (m.min_control, m.max_control))
+        .chain(
+            model
+                .actuators
+                .iter()
+                .map(|a| (a.params.min_control, a.params.max_control)),
+        )
+        .collect();
+    let clamped = out_of_range(
+        &controls,
+        sim.plan().control_names(),
+        &ranges,
+        &args.controls,
+    );
+    if let Some(first) = &clamped.first {
+        eprintln!(
+            "tfa sim: warning: {} of {} control values are outside their actuator's range and are clamped to it (first: {first})",
+            clamped.count,
+            controls.len() * ranges.len()
+        );
+    }
 
     let mut text = header(&sim);
     row(&sim, &mut text);
@@ -238,6 +315,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         init_frame: frame,
         raise_m: args.raise,
         controls: args.controls.display().to_string(),
+        controls_clamped: clamped.count,
         out: args.out.display().to_string(),
         steps: controls.len(),
         sim: config,

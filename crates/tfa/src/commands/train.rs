@@ -165,11 +165,11 @@ pub struct TrainArgs {
     /// Units per hidden layer (thesis 228).
     #[arg(long)]
     pub hidden: Option<usize>,
-    /// Hidden layers (thesis 2).
-    #[arg(long)]
+    /// Hidden layers, 1 to 64 (thesis 2).
+    #[arg(long, value_parser = crate::io::count::<1, 64>)]
     pub layers: Option<usize>,
-    /// PPO iterations (thesis 700); with --resume, extends the run to this many.
-    #[arg(long)]
+    /// PPO iterations, 1 to 10 000 000 (thesis 700); with --resume, extends the run to this many.
+    #[arg(long, value_parser = crate::io::count::<1, 10_000_000>)]
     pub iterations: Option<usize>,
     /// Parallel environments (thesis 10).
     #[arg(long)]
@@ -356,9 +356,50 @@ fn resume_environment(
     Ok(())
 }
 
-/// The environment named by the configuration.
+/// The environment named by the configuration, once the memory the run needs is known to be
+/// available: a one-environment probe gives the observation and action sizes, and the estimate
+/// ([`PpoConfig::memory_estimate`] plus [`EnvKind::bytes_per_env`] per environment) is checked
+/// before the environments and networks are allocated and before anything is written.
 fn make_env(config: &TrainConfig) -> anyhow::Result<Box<dyn VecEnvironment>> {
     let n = config.ppo.num_envs;
+    let probe = build_env(config, 1)?;
+    let p = &config.ppo;
+    let trainer = p.memory_estimate(probe.obs_dim(), probe.action_space().dim());
+    let envs = n as u128 * config.env.bytes_per_env();
+    crate::io::check_memory(
+        trainer + envs,
+        &format!(
+            "training (networks and buffers {}: hidden_width {} × hidden_layers {}, num_envs {} × num_steps {}; {n} environments {})",
+            crate::io::format_bytes(trainer),
+            p.hidden_width,
+            p.hidden_layers,
+            p.num_envs,
+            p.num_steps,
+            crate::io::format_bytes(envs)
+        ),
+        "reduce --hidden, --layers, --workers or --steps",
+    )?;
+    if n == 1 {
+        return Ok(probe);
+    }
+    drop(probe);
+    build_env(config, n)
+}
+
+impl EnvKind {
+    /// Memory of one environment (bytes), for [`make_env`]'s estimate: measured peak resident
+    /// memory per added environment (`/usr/bin/time -v tfa train --workers 2` vs `202`: 63 KB
+    /// for the gait environment, 1 KB for CartPole), rounded up four-fold.
+    fn bytes_per_env(self) -> u128 {
+        match self {
+            EnvKind::Gait => 256 << 10,
+            EnvKind::Cartpole | EnvKind::Pendulum => 4 << 10,
+        }
+    }
+}
+
+/// `n` environments of the configuration's kind.
+fn build_env(config: &TrainConfig, n: usize) -> anyhow::Result<Box<dyn VecEnvironment>> {
     Ok(match config.env {
         EnvKind::Gait => Box::new(GaitAdapter::new(
             config.environment.clone().unwrap_or_else(|| {
