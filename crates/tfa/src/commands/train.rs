@@ -555,14 +555,26 @@ pub fn train_env(
         stop: Some(crate::signals::stop_on_signal()),
     };
     let fmt = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.1}"));
+    // Under nohup or a cluster job the bar hides itself: print the same figures as plain lines.
+    let plain = !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let started = std::time::Instant::now();
+    let mut first = None;
     let (trainer, history) = train_in_dir(&config.ppo, env.as_mut(), &options, &mut |m| {
-        bar.set_position(m.iteration);
-        bar.set_message(format!(
+        let figures = format!(
             "| {:.0} steps/s | return {} | length {}",
             m.sps,
             fmt(m.episodic_return),
             fmt(m.episodic_length)
-        ));
+        );
+        bar.set_position(m.iteration);
+        if plain {
+            let done_here = m.iteration + 1 - *first.get_or_insert(m.iteration);
+            eprintln!(
+                "{}",
+                progress_line(m.iteration, total, &figures, started.elapsed(), done_here)
+            );
+        }
+        bar.set_message(figures);
     })
     .with_context(|| format!("training in {}", dir.display()))?;
     bar.finish();
@@ -619,6 +631,27 @@ pub fn train_new(mut config: TrainConfig, dir: &Path) -> anyhow::Result<()> {
     record_checksums(&mut config)?;
     let env = make_env(&config)?;
     train_env(&config, env, dir, false)
+}
+
+/// One plain progress line (stderr not a terminal): `iteration i/n`, the bar's figures, elapsed
+/// time and the remaining time at the pace of the `done_here` iterations of this process.
+fn progress_line(
+    iteration: u64,
+    total: u64,
+    figures: &str,
+    elapsed: std::time::Duration,
+    done_here: u64,
+) -> String {
+    let hms = |s: f64| {
+        let s = s.max(0.0).round() as u64;
+        format!("{:02}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+    };
+    let per = elapsed.as_secs_f64() / done_here.max(1) as f64;
+    format!(
+        "iteration {iteration}/{total} {figures} [{}, eta {}]",
+        hms(elapsed.as_secs_f64()),
+        hms(per * total.saturating_sub(iteration) as f64)
+    )
 }
 
 /// Runs `tfa train`.

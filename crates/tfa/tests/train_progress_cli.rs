@@ -1,0 +1,46 @@
+//! Issue 15 parts 8 and 9: `tfa train` prints one plain progress line per iteration when stderr is
+//! not a terminal (nohup, cluster jobs: the progress bar hides itself there), and `--env cartpole`
+//! is a quick smoke run with its own defaults.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tfa-train-progress-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn plain_progress_lines_without_a_terminal() {
+    let dir = scratch("plain");
+    // `output()` pipes stderr: not a terminal.
+    let out = Command::new(env!("CARGO_BIN_EXE_tfa"))
+        .current_dir(repo())
+        .args(["train", "--env", "cartpole", "--out", dir.to_str().unwrap()])
+        .args(["--iterations", "3", "--steps", "32", "--workers", "2"])
+        .args(["--minibatch", "32", "--hidden", "8"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("iteration "))
+        .collect();
+    assert_eq!(lines.len(), 3, "{stderr}");
+    for (i, line) in lines.iter().enumerate() {
+        assert!(
+            line.starts_with(&format!("iteration {}/3 | ", i + 1))
+                && line.contains(" steps/s | return ")
+                && line.contains("| length ")
+                && line.contains(", eta "),
+            "{line}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
