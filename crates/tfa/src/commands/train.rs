@@ -62,6 +62,11 @@ pub enum InitKind {
     StaticOpt,
 }
 
+/// The CartPole smoke-run configuration (CleanRL's CartPole budget).
+const CARTPOLE_TOML: &str = include_str!("../../../../configs/cartpole.toml");
+/// The Pendulum smoke-run configuration.
+const PENDULUM_TOML: &str = include_str!("../../../../configs/pendulum.toml");
+
 /// Time limit of CartPole-v1 episodes (Gymnasium's registration).
 const CARTPOLE_MAX_STEPS: u64 = 500;
 /// Time limit of Pendulum-v1 episodes (Gymnasium's registration).
@@ -102,6 +107,18 @@ impl TrainConfig {
     /// The thesis configuration (`configs/thesis.toml`, embedded).
     pub fn thesis() -> Self {
         toml::from_str(ppo::config::THESIS_TOML).expect("configs/thesis.toml parses (tested)")
+    }
+
+    /// The smoke-run defaults of a classic-control environment (`configs/cartpole.toml`,
+    /// `configs/pendulum.toml`, embedded), or the thesis configuration for the gait environment:
+    /// the base of `tfa train --env E` without `--config`.
+    pub fn defaults_for(env: EnvKind) -> Self {
+        let text = match env {
+            EnvKind::Gait => return Self::thesis(),
+            EnvKind::Cartpole => CARTPOLE_TOML,
+            EnvKind::Pendulum => PENDULUM_TOML,
+        };
+        toml::from_str(text).expect("configs/{cartpole,pendulum}.toml parse (tested)")
     }
 
     /// Reads a configuration file; errors name the file and the offending field.
@@ -233,7 +250,7 @@ fn resolve(args: &TrainArgs) -> anyhow::Result<(TrainConfig, PathBuf, bool)> {
         (None, Some(out)) => {
             let mut base = match &args.config {
                 Some(path) => TrainConfig::load(path)?,
-                None => TrainConfig::thesis(),
+                None => TrainConfig::defaults_for(args.env.unwrap_or(EnvKind::Gait)),
             };
             if let Some(path) = &args.env_config {
                 (base.env_config, base.environment) = (Some(path.clone()), None);
@@ -745,6 +762,27 @@ mod tests {
         assert_eq!(c.ppo, PpoConfig::default());
         let text = toml::to_string(&c).unwrap();
         assert_eq!(toml::from_str::<TrainConfig>(&text).unwrap(), c);
+    }
+
+    #[test]
+    fn classic_control_defaults_are_small() {
+        for env in [EnvKind::Cartpole, EnvKind::Pendulum] {
+            let c = TrainConfig::defaults_for(env);
+            assert_eq!(c.env, env);
+            c.ppo.validate().unwrap();
+            let steps = c.ppo.batch_size() * c.ppo.iterations;
+            assert!(steps <= 500_000, "{env:?}: {steps} steps");
+        }
+        let c = TrainConfig::defaults_for(EnvKind::Cartpole);
+        // CleanRL's CartPole budget: 4 × 128 × 976 ≈ 500 k steps.
+        assert_eq!(
+            (c.ppo.num_envs, c.ppo.num_steps, c.ppo.iterations),
+            (4, 128, 976)
+        );
+        assert_eq!(
+            TrainConfig::defaults_for(EnvKind::Gait),
+            TrainConfig::thesis()
+        );
     }
 
     #[test]
