@@ -158,3 +158,38 @@ pub fn count<const MIN: usize, const MAX: usize>(text: &str) -> Result<usize, St
         Err(format!("{n} not in {MIN}..={MAX}"))
     }
 }
+
+/// A TOML parse error as one line: `<file>:<line>: <table.key>: <message>`, the key taken from the
+/// offending line and the table header above it (toml's own message names neither, e.g.
+/// "invalid type: string \"wide\", expected usize").
+pub fn toml_error(path: &Path, text: &str, error: &toml::de::Error) -> anyhow::Error {
+    let message = error.message().trim().replace('\n', " ");
+    let Some(span) = error.span() else {
+        return anyhow::anyhow!("{}: {message}", path.display());
+    };
+    let start = span.start.min(text.len());
+    let line_no = text[..start].matches('\n').count() + 1;
+    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let key = line
+        .split_once('=')
+        .map(|(k, _)| k.trim().trim_matches('"'))
+        .filter(|k| !k.is_empty() && !k.starts_with('['));
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim());
+    // An error about a whole table (e.g. a tagged optimiser table) points at its header line.
+    let header = Some(line.trim())
+        .filter(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim());
+    let field = match (header, table, key) {
+        (Some(h), _, _) => format!("[{h}]: "),
+        (None, Some(t), Some(k)) => format!("{t}.{k}: "),
+        (None, None, Some(k)) => format!("{k}: "),
+        _ => String::new(),
+    };
+    anyhow::anyhow!("{}:{line_no}: {field}{message}", path.display())
+}

@@ -47,6 +47,11 @@ enum Command {
 }
 
 fn main() {
+    // Die quietly on a closed pipe (`tfa model info … | head`) like other Unix tools, instead of
+    // panicking in println!. SAFETY: restoring the default disposition of one signal.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
         Command::Muscles(args) => commands::muscles::run(args),

@@ -66,9 +66,10 @@ pub fn input_files(env: &EnvConfig) -> Vec<PathBuf> {
     let mut files = if is_osim {
         vec![model.clone()]
     } else {
+        let stem = musculo::Model::stem(model);
         ["urdf", "toml"]
             .iter()
-            .map(|ext| PathBuf::from(format!("{}.{ext}", model.display())))
+            .map(|ext| PathBuf::from(format!("{}.{ext}", stem.display())))
             .collect()
     };
     files.push(env.imitation.clone());

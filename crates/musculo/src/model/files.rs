@@ -1119,11 +1119,18 @@ impl UrdfCx {
             .ok_or_else(|| self.err(el, format!("missing attribute `{key}`")))
     }
 
+    /// A finite number (a NaN or infinity is refused here, naming the URDF line, rather than by
+    /// the model validation, which cannot tell which file a value came from).
     fn num(&self, el: &Element, key: &str) -> Result<f64, ModelError> {
         let t = self.attr(el, key)?;
-        t.trim()
-            .parse()
-            .map_err(|_| self.err(el, format!("attribute `{key}` = `{t}` is not a number")))
+        match t.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(_) => Err(self.err(
+                el,
+                format!("attribute `{key}` = `{t}` is not a finite number"),
+            )),
+            Err(_) => Err(self.err(el, format!("attribute `{key}` = `{t}` is not a number"))),
+        }
     }
 
     fn vec3(&self, el: &Element, key: &str) -> Result<[f64; 3], ModelError> {
@@ -1133,6 +1140,12 @@ impl UrdfCx {
             .map(|x| x.parse::<f64>())
             .collect::<Result<_, _>>()
             .map_err(|_| self.err(el, format!("attribute `{key}` = `{t}` is not 3 numbers")))?;
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(self.err(
+                el,
+                format!("attribute `{key}` = `{t}` is not 3 finite numbers"),
+            ));
+        }
         v.try_into()
             .map_err(|_| self.err(el, format!("attribute `{key}` = `{t}` is not 3 numbers")))
     }

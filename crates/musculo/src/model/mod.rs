@@ -36,8 +36,18 @@ impl Model {
     /// assert_eq!(model.unlocked_coordinates().count(), 14);
     /// assert!(model.coordinate_index("knee_angle_l").is_some());
     /// ```
+    /// `stem` may also name either file (`<stem>.toml` or `<stem>.urdf`): see [`Model::stem`].
     pub fn load(stem: impl AsRef<Path>) -> Result<Model, ModelError> {
-        files::load(stem.as_ref())
+        files::load(&Model::stem(stem.as_ref()))
+    }
+
+    /// The stem of a model given as its stem or as one of its two files: `models/x.toml` and
+    /// `models/x.urdf` → `models/x`; anything else unchanged.
+    pub fn stem(path: &Path) -> std::path::PathBuf {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("toml" | "urdf") => path.with_extension(""),
+            _ => path.to_path_buf(),
+        }
     }
 
     /// Writes `<stem>.urdf` and `<stem>.toml` atomically (`<file>.tmp` then rename), with

@@ -211,17 +211,8 @@ impl ExperimentSpec {
     pub fn load(path: &Path) -> anyhow::Result<ExperimentSpec> {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let spec: ExperimentSpec = toml::from_str(&text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            let at = line.map(|l| format!(":{l}")).unwrap_or_default();
-            anyhow::anyhow!(
-                "{}{at}: {}",
-                path.display(),
-                e.message().trim().replace('\n', " ")
-            )
-        })?;
+        let spec: ExperimentSpec =
+            toml::from_str(&text).map_err(|e| crate::io::toml_error(path, &text, &e))?;
         if spec.name.is_empty() || spec.name.contains(['/', '\\']) || spec.name == ".." {
             bail!(
                 "{}: name = {:?}: expected a folder name",

@@ -125,8 +125,8 @@ impl TrainConfig {
     pub fn load(path: &Path) -> anyhow::Result<Self> {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let config: TrainConfig = toml::from_str(&text)
-            .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message().trim()))?;
+        let config: TrainConfig =
+            toml::from_str(&text).map_err(|e| crate::io::toml_error(path, &text, &e))?;
         if config.env_config.is_some() && config.environment.is_some() {
             bail!(
                 "{}: both env_config and [environment]: give one (a file, or every field inline)",

@@ -1,0 +1,94 @@
+//! Issue 15 part 10: clearer messages where they were weak. A NaN in the URDF is blamed on the URDF
+//! line (not on the `.toml`); `tfa model info X.toml` reads the model X (not `X.toml.toml`); a config
+//! value of the wrong type names the file, the line and the field. (Resuming a run with no
+//! checkpoint yet: `run_folder_cli.rs`.)
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tfa-messages-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn tfa(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tfa"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("tfa runs")
+}
+
+fn error(args: &[&str]) -> String {
+    let out = tfa(args);
+    assert_eq!(out.status.code(), Some(1), "{args:?}");
+    let e = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(e.lines().count(), 1, "{e}");
+    e
+}
+
+/// 1-based line of the first line of `text` starting with `prefix`.
+fn line_of(text: &str, prefix: &str) -> usize {
+    text.lines().position(|l| l.starts_with(prefix)).unwrap() + 1
+}
+
+#[test]
+fn nan_in_the_urdf_is_blamed_on_the_urdf_line() {
+    let dir = scratch("urdf");
+    let urdf = std::fs::read_to_string(repo().join("models/tfa_amputee.urdf")).unwrap();
+    let first_mass = urdf.find("<mass value=\"").unwrap() + "<mass value=\"".len();
+    let end = first_mass + urdf[first_mass..].find('"').unwrap();
+    let bad = format!("{}NaN{}", &urdf[..first_mass], &urdf[end..]);
+    std::fs::write(dir.join("m.urdf"), &bad).unwrap();
+    std::fs::copy(repo().join("models/tfa_amputee.toml"), dir.join("m.toml")).unwrap();
+    let line = bad[..first_mass].matches('\n').count() + 1;
+    let e = error(&["model", "info", dir.join("m").to_str().unwrap()]);
+    assert!(
+        e.contains(&format!("m.urdf:{line}:")) && e.contains("not a finite number"),
+        "{e}"
+    );
+    assert!(!e.contains("m.toml"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn model_named_by_either_file_loads() {
+    for path in ["models/tfa_amputee.toml", "models/tfa_amputee.urdf"] {
+        let out = tfa(&["model", "info", path]);
+        assert!(
+            out.status.success(),
+            "{path}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(String::from_utf8_lossy(&out.stdout).starts_with("model "));
+    }
+}
+
+#[test]
+fn wrong_type_in_a_config_names_file_line_and_field() {
+    let dir = scratch("config");
+    let thesis = std::fs::read_to_string(repo().join("configs/thesis.toml")).unwrap();
+    let bad = thesis.replace("hidden_width = 228", "hidden_width = \"wide\"");
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, &bad).unwrap();
+    let e = error(&[
+        "train",
+        "--config",
+        path.to_str().unwrap(),
+        "--out",
+        dir.join("run").to_str().unwrap(),
+    ]);
+    let line = line_of(&bad, "hidden_width");
+    assert!(
+        e.contains(&format!("bad.toml:{line}: ppo.hidden_width: invalid type")),
+        "{e}"
+    );
+    assert!(!dir.join("run").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
