@@ -60,8 +60,8 @@ pub struct EvalArgs {
     /// Run folder (config.toml + checkpoint.bin) or a checkpoint file.
     #[arg(long)]
     pub run: PathBuf,
-    /// Number of evaluation episodes.
-    #[arg(long, default_value_t = 50)]
+    /// Number of evaluation episodes, 1 to 10 000.
+    #[arg(long, default_value_t = 50, value_parser = crate::io::count::<1, 10_000>)]
     pub episodes: usize,
     /// Act with the most probable action (argmax per actuator) instead of sampling.
     #[arg(long)]
@@ -69,19 +69,23 @@ pub struct EvalArgs {
     /// Base seed of the episodes (environment and sampling).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Complete gait cycles per foot to analyse (thesis 50), from as many episodes as needed.
-    #[arg(long, default_value_t = 50)]
+    /// Complete gait cycles per foot to analyse (thesis 50), from as many episodes as needed; 1 to
+    /// 10 000.
+    #[arg(long, default_value_t = 50, value_parser = crate::io::count::<1, 10_000>)]
     pub cycles: usize,
     /// Output folder (default: <run>/eval).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Environment config (default: the built-in configs/env.toml that tfa train uses); its obs is
-    /// replaced by the run's.
+    /// Environment config overriding the one the run was trained with (its config.toml's
+    /// [environment]); its obs is replaced by the run's.
     #[arg(long)]
     pub env_config: Option<PathBuf>,
     /// Muscle-predictor file (needed by runs with the augmented observation).
     #[arg(long)]
     pub predictor: Option<PathBuf>,
+    /// Go on although the run's model or imitation file changed since training.
+    #[arg(long)]
+    pub allow_changed_inputs: bool,
 }
 
 /// The evaluation settings as written to `config.toml`.
@@ -333,9 +337,15 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalOutcome> {
     }
     let run = TrainedRun::locate(&args.run)?;
     let predictor = load_predictor(&run, args.predictor.as_deref())?;
-    let spec = run_env_spec(&run, args.env_config.as_deref(), predictor)?;
+    let spec = run_env_spec(
+        &run,
+        args.env_config.as_deref(),
+        predictor,
+        args.allow_changed_inputs,
+    )?;
     let template = CheckpointPolicy::load(&run.checkpoint, &spec, args.deterministic, args.seed)?;
     let out_dir = args.out.clone().unwrap_or_else(|| run.dir.join("eval"));
+    crate::io::refuse_run_folder(&out_dir, "--out")?;
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
 
     let plan = RecordPlan::new(spec.plan())?;

@@ -18,8 +18,8 @@ use ppo::export::{ExportedAgent, ExportedHead};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
-use super::env_check::load_spec;
-use crate::policy::{TrainedRun, env_obs};
+use super::env_check::spec_with_predictor;
+use crate::policy::{TrainedRun, run_environment};
 
 /// Name of the export format (the `format` field).
 pub const FORMAT: &str = "tfa-policy";
@@ -37,9 +37,13 @@ pub struct ExportPolicyArgs {
     /// Output file (`.json`).
     #[arg(long)]
     pub out: PathBuf,
-    /// Environment config the run was trained with (TOML, every field given).
-    #[arg(long, default_value = "configs/env.toml")]
-    pub config: PathBuf,
+    /// Environment config overriding the one the run was trained with (default: the run's stored
+    /// `[environment]`; configs/env.toml for a run from before environments were stored).
+    #[arg(long, alias = "env-config")]
+    pub config: Option<PathBuf>,
+    /// Go on although the run's model or imitation file changed since training.
+    #[arg(long)]
+    pub allow_changed_inputs: bool,
     /// The OpenSim model the environment's model was imported from (recorded with its SHA-256 for
     /// `tools/opensim_rollout.py`).
     #[arg(long, default_value = THESIS_OSIM)]
@@ -168,12 +172,10 @@ pub fn run(args: ExportPolicyArgs) -> anyhow::Result<()> {
     );
     let run =
         TrainedRun::locate(&args.run).with_context(|| format!("--run {}", args.run.display()))?;
-    let spec = load_spec(
-        &args.config,
-        Some(env_obs(run.config.obs)),
-        run.config.predictor.as_deref(),
-    )
-    .with_context(|| format!("export-policy ({})", args.config.display()))?;
+    crate::io::refuse_run_file(&args.out, "--out")?;
+    let env_config = run_environment(&run, args.config.as_deref(), args.allow_changed_inputs)?;
+    let spec = spec_with_predictor(env_config, run.config.predictor.as_deref())
+        .context("export-policy")?;
     let space = ppo::ActionSpace::new(spec.control_ranges()).context("gait control ranges")?;
     let (agent, _) = ExportedAgent::from_checkpoint(&run.checkpoint, &space)?;
     anyhow::ensure!(

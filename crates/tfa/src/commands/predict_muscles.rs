@@ -45,16 +45,16 @@ struct Common {
     /// Override the config's base seed.
     #[arg(long)]
     seed: Option<u64>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads, 1 to 1024 (default: all cores).
+    #[arg(long, value_parser = crate::io::count::<1, 1024>)]
     threads: Option<usize>,
 }
 
 /// Flags of `collect`.
 #[derive(clap::Args)]
 struct CollectArgs {
-    /// Rows to collect (one per environment step).
-    #[arg(long, default_value_t = 2_000_000)]
+    /// Rows to collect (one per environment step), 1 to 100 000 000.
+    #[arg(long, default_value_t = 2_000_000, value_parser = clap::value_parser!(u64).range(1..=100_000_000))]
     steps: u64,
     /// Output dataset file.
     #[arg(long)]
@@ -62,8 +62,8 @@ struct CollectArgs {
     /// Continue an interrupted collection in --out (same settings required).
     #[arg(long)]
     resume: bool,
-    /// Override collect.num_envs.
-    #[arg(long)]
+    /// Override collect.num_envs (1 to 4096).
+    #[arg(long, value_parser = crate::io::count::<1, 4096>)]
     num_envs: Option<usize>,
     #[command(flatten)]
     common: Common,
@@ -153,6 +153,7 @@ fn run_collect(args: CollectArgs) -> anyhow::Result<()> {
     }
     config.validate(&args.common.config)?;
     let env_config = collection_env_config(&config)?;
+    crate::io::refuse_run_file(&args.out, "--out")?;
     let mut config_path = args.out.as_os_str().to_owned();
     config_path.push(".config.toml");
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -226,6 +227,7 @@ fn run_cv(args: CvArgs) -> anyhow::Result<()> {
         args.rows.is_none_or(|r| r > 0),
         "--rows 0: expected a positive number of training rows"
     );
+    crate::io::refuse_run_folder(&args.out, "--out")?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     write(
@@ -304,6 +306,7 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
         max_epochs > 0,
         "--max-epochs 0: expected at least one epoch"
     );
+    crate::io::refuse_run_folder(&args.out, "--out")?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     write(

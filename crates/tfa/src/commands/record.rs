@@ -1,5 +1,6 @@
 //! `tfa record`: run episodes under a policy and write an MCAP file for Foxglove (3-D scene + plot
-//! channel), optionally an OpenSim `.mot` and a per-step CSV, and the resolved config (`config.toml`) next to them.
+//! channel), optionally an OpenSim `.mot` and a per-step CSV, and the resolved environment
+//! config next to each (`<out>.config.toml`).
 
 use std::path::{Path, PathBuf};
 
@@ -8,8 +9,8 @@ use gait_env::record::{Recorder, StepsCsv};
 use gait_env::rollout::run_episodes;
 use gait_env::{GaitEnv, ObsLayout};
 
-use super::env_check::{baseline_policy, load_spec};
-use crate::policy::{CheckpointPolicy, TrainedRun, env_obs};
+use super::env_check::{DEFAULT_ENV_CONFIG, baseline_policy, load_spec, spec_with_predictor};
+use crate::policy::{CheckpointPolicy, TrainedRun, env_obs, run_environment};
 
 /// Flags of `tfa record`.
 #[derive(clap::Args)]
@@ -20,8 +21,8 @@ pub struct RecordArgs {
     /// With a trained run: act with the most probable action instead of sampling (seeded by --seed).
     #[arg(long)]
     pub deterministic: bool,
-    /// Number of episodes to record.
-    #[arg(long, default_value_t = 1)]
+    /// Number of episodes to record, 1 to 10 000.
+    #[arg(long, default_value_t = 1, value_parser = crate::io::count::<1, 10_000>)]
     pub episodes: usize,
     /// Output MCAP file (`.mcap`).
     #[arg(long)]
@@ -33,9 +34,10 @@ pub struct RecordArgs {
     /// (columns: `gait_env::record::steps_csv`; `tools/opensim_rollout.py` writes the same).
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Environment config (TOML, every field given).
-    #[arg(long, default_value = "configs/env.toml")]
-    pub config: PathBuf,
+    /// Environment config (TOML, every field given). Default: for a trained run the one it was
+    /// trained with (its config.toml), otherwise configs/env.toml.
+    #[arg(long, alias = "env-config")]
+    pub config: Option<PathBuf>,
     /// Override the config's observation layout (complete, reduced, augmented; default for a
     /// trained run: the run's).
     #[arg(long)]
@@ -46,6 +48,9 @@ pub struct RecordArgs {
     /// Muscle-predictor file for augmented observations (default for a trained run: the run's).
     #[arg(long)]
     pub predictor: Option<PathBuf>,
+    /// Go on although the trained run's model or imitation file changed since training.
+    #[arg(long)]
+    pub allow_changed_inputs: bool,
 }
 
 /// Records the episodes.
@@ -59,12 +64,14 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         "--out {}: expected a .mcap file",
         args.out.display()
     );
+    crate::io::refuse_run_file(&args.out, "--out")?;
     if let Some(mot) = &args.mot {
         anyhow::ensure!(
             mot.extension().is_some_and(|e| e == "mot"),
             "--mot {}: expected a .mot file",
             mot.display()
         );
+        crate::io::refuse_run_file(mot, "--mot")?;
     }
     if let Some(csv) = &args.csv {
         anyhow::ensure!(
@@ -72,6 +79,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             "--csv {}: expected a .csv file",
             csv.display()
         );
+        crate::io::refuse_run_file(csv, "--csv")?;
     }
     let run = match args.policy.as_str() {
         "zero" | "random" => None,
@@ -84,8 +92,24 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         .predictor
         .clone()
         .or(run.as_ref().and_then(|r| r.config.predictor.clone()));
-    let spec = load_spec(&args.config, obs, predictor.as_deref())
-        .with_context(|| format!("record ({})", args.config.display()))?;
+    let spec = match &run {
+        None => {
+            let config = args
+                .config
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(DEFAULT_ENV_CONFIG));
+            load_spec(&config, obs, predictor.as_deref())
+                .with_context(|| format!("record ({})", config.display()))?
+        }
+        Some(run) => {
+            let mut config =
+                run_environment(run, args.config.as_deref(), args.allow_changed_inputs)?;
+            if let Some(obs) = obs {
+                config.obs = obs;
+            }
+            spec_with_predictor(config, predictor.as_deref()).context("record")?
+        }
+    };
     let mut policy: Box<dyn gait_env::Policy> = match &run {
         None => baseline_policy(&args.policy, &spec, args.seed)?,
         Some(run) => Box::new(CheckpointPolicy::load(
@@ -124,7 +148,11 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     if let (Some(path), Some(steps)) = (&args.csv, &steps) {
         crate::io::write_atomic(path, steps.text())?;
     }
-    crate::io::write_atomic(&folder.join("config.toml"), &config_toml)?;
+    // Next to each output, never `config.toml` in its folder (which may be a run's own).
+    crate::io::write_atomic(&crate::io::config_path_for(&args.out), &config_toml)?;
+    for side in [&args.mot, &args.csv].into_iter().flatten() {
+        crate::io::write_atomic(&crate::io::config_path_for(side), &config_toml)?;
+    }
     println!(
         "recorded {} episode(s), {} steps: {} ({} scene + {} state messages){}",
         stats.episodes.len(),

@@ -61,6 +61,10 @@ struct ResolvedConfig {
 
 /// Runs `tfa static-opt`.
 pub fn run(args: StaticOptArgs) -> anyhow::Result<()> {
+    crate::io::refuse_run_file(&args.out, "--out")?;
+    if let Some(id_out) = &args.id_out {
+        crate::io::refuse_run_file(id_out, "--id-out")?;
+    }
     let model = Arc::new(load_model(&args.model)?);
     let mut motion = Motion::read(&args.motion, &model).context("reading the motion")?;
     motion.hold_locked_coordinates(&model);
@@ -129,10 +133,9 @@ pub struct WarmStartData {
     pub frames: (usize, usize),
 }
 
-/// Builds [`WarmStartData`] for the thesis environment with observation layout `obs`.
-pub fn warm_start_dataset(obs: gait_env::ObsLayout) -> anyhow::Result<WarmStartData> {
-    let mut env_config = gait_env::EnvConfig::thesis();
-    env_config.obs = obs;
+/// Builds [`WarmStartData`] for the environment `env_config` (the run's: its model, imitation
+/// motion and observation layout).
+pub fn warm_start_dataset(env_config: gait_env::EnvConfig) -> anyhow::Result<WarmStartData> {
     let spec = gait_env::EnvSpec::load(env_config, None).context("loading the gait environment")?;
     let model = spec.plan().model.clone();
     let mut motion = spec.imitation().motion().clone();

@@ -6,6 +6,15 @@
 //! or with `--resume DIR` the run's own `DIR/config.toml`, then the flags on top. The resolved
 //! configuration is written to `<out>/config.toml`; `ppo::run` writes `metrics.csv`,
 //! `checkpoint.bin` and `learning_curve.png` next to it.
+//!
+//! The gait environment (format of `configs/env.toml`) is, first found: `--env-config FILE`; the
+//! training config's `env_config = "FILE"`; its `[environment]` table (every field, as a run's
+//! `config.toml` stores it, so a run's config can start a new run); the built-in `configs/env.toml`.
+//! The run stores the resolved `[environment]` (its `obs` is the training config's) and
+//! `[environment_inputs]` (source file, checksums of the model and imitation files,
+//! [`crate::run_env`]); `--resume` uses the stored one and refuses changed files unless
+//! `--allow-changed-inputs`. A run from before this (no `[environment]`) resumes with the built-in
+//! one, with a note.
 
 use std::path::{Path, PathBuf};
 
@@ -13,9 +22,11 @@ use anyhow::{Context, bail};
 use ppo::{
     PolicyKind, PpoConfig, VecEnvironment,
     envs::{CartPole, Pendulum, SerialVecEnv},
-    run::{CONFIG_FILE, RunOptions, train_in_dir},
+    run::{CHECKPOINT_FILE, CONFIG_FILE, RunOptions, train_in_dir},
 };
 use serde::{Deserialize, Serialize};
+
+use crate::run_env::{EnvInputs, check_unchanged};
 
 /// Which environment to train on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -51,6 +62,11 @@ pub enum InitKind {
     StaticOpt,
 }
 
+/// The CartPole smoke-run configuration (CleanRL's CartPole budget).
+const CARTPOLE_TOML: &str = include_str!("../../../../configs/cartpole.toml");
+/// The Pendulum smoke-run configuration.
+const PENDULUM_TOML: &str = include_str!("../../../../configs/pendulum.toml");
+
 /// Time limit of CartPole-v1 episodes (Gymnasium's registration).
 const CARTPOLE_MAX_STEPS: u64 = 500;
 /// Time limit of Pendulum-v1 episodes (Gymnasium's registration).
@@ -70,8 +86,21 @@ pub struct TrainConfig {
     /// `<out>/predictor.bin`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub predictor: Option<PathBuf>,
+    /// Gait environment file (format of `configs/env.toml`), read into `environment` when a run
+    /// starts; give this or `[environment]`, not both. Never stored in a run (see
+    /// `environment_inputs.source`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub env_config: Option<PathBuf>,
     /// PPO hyper-parameters.
     pub ppo: PpoConfig,
+    /// The gait environment, every field (`tfa train` stores the resolved one; its `obs` is
+    /// replaced by the training config's). Absent: the built-in `configs/env.toml`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub environment: Option<gait_env::EnvConfig>,
+    /// Where the stored `environment` came from and the checksums of its files (written by
+    /// `tfa train`; ignored when a run's config starts a new run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub environment_inputs: Option<EnvInputs>,
 }
 
 impl TrainConfig {
@@ -80,12 +109,52 @@ impl TrainConfig {
         toml::from_str(ppo::config::THESIS_TOML).expect("configs/thesis.toml parses (tested)")
     }
 
+    /// The smoke-run defaults of a classic-control environment (`configs/cartpole.toml`,
+    /// `configs/pendulum.toml`, embedded), or the thesis configuration for the gait environment:
+    /// the base of `tfa train --env E` without `--config`.
+    pub fn defaults_for(env: EnvKind) -> Self {
+        let text = match env {
+            EnvKind::Gait => return Self::thesis(),
+            EnvKind::Cartpole => CARTPOLE_TOML,
+            EnvKind::Pendulum => PENDULUM_TOML,
+        };
+        toml::from_str(text).expect("configs/{cartpole,pendulum}.toml parse (tested)")
+    }
+
     /// Reads a configuration file; errors name the file and the offending field.
     pub fn load(path: &Path) -> anyhow::Result<Self> {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        toml::from_str(&text)
-            .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message().trim()))
+        let config: TrainConfig =
+            toml::from_str(&text).map_err(|e| crate::io::toml_error(path, &text, &e))?;
+        if config.env_config.is_some() && config.environment.is_some() {
+            bail!(
+                "{}: both env_config and [environment]: give one (a file, or every field inline)",
+                path.display()
+            );
+        }
+        if let Some(env) = &config.environment {
+            env.validate(path)?;
+        }
+        Ok(config)
+    }
+
+    /// The gait environment of a stored run: its `[environment]` with `obs` = the run's, or for a
+    /// run from before environments were stored, the built-in one (with a note on stderr).
+    /// `config_path` is the run's `config.toml`.
+    pub fn run_environment(&self, config_path: &Path) -> gait_env::EnvConfig {
+        let mut env = match &self.environment {
+            Some(env) => env.clone(),
+            None => {
+                eprintln!(
+                    "tfa: note: {} records no environment (a run from before tfa stored it); using the built-in thesis environment (configs/env.toml)",
+                    config_path.display()
+                );
+                gait_env::EnvConfig::thesis()
+            }
+        };
+        env.obs = crate::policy::env_obs(self.obs);
+        env
     }
 }
 
@@ -113,11 +182,11 @@ pub struct TrainArgs {
     /// Units per hidden layer (thesis 228).
     #[arg(long)]
     pub hidden: Option<usize>,
-    /// Hidden layers (thesis 2).
-    #[arg(long)]
+    /// Hidden layers, 1 to 64 (thesis 2).
+    #[arg(long, value_parser = crate::io::count::<1, 64>)]
     pub layers: Option<usize>,
-    /// PPO iterations (thesis 700); with --resume, extends the run to this many.
-    #[arg(long)]
+    /// PPO iterations, 1 to 10 000 000 (thesis 700); with --resume, extends the run to this many.
+    #[arg(long, value_parser = crate::io::count::<1, 10_000_000>)]
     pub iterations: Option<usize>,
     /// Parallel environments (thesis 10).
     #[arg(long)]
@@ -143,6 +212,14 @@ pub struct TrainArgs {
     /// Policy initialisation: random (default) or static-opt (behaviour-cloning warm start).
     #[arg(long, value_enum, conflicts_with = "resume")]
     pub init: Option<InitKind>,
+    /// Gait environment file (format of configs/env.toml; default: the training config's
+    /// env_config or [environment], else the built-in configs/env.toml). Not with --resume: a run
+    /// resumes in the environment it stored.
+    #[arg(long, conflicts_with = "resume")]
+    pub env_config: Option<PathBuf>,
+    /// With --resume: go on although the model or imitation file changed since training.
+    #[arg(long)]
+    pub allow_changed_inputs: bool,
 }
 
 fn parse_policy(s: &str) -> Result<PolicyKind, String> {
@@ -156,16 +233,28 @@ fn parse_policy(s: &str) -> Result<PolicyKind, String> {
 /// The base configuration with the flags applied.
 fn resolve(args: &TrainArgs) -> anyhow::Result<(TrainConfig, PathBuf, bool)> {
     let (mut config, dir, resume) = match (&args.resume, &args.out) {
-        (Some(dir), _) => (
-            TrainConfig::load(&dir.join(CONFIG_FILE))?,
-            dir.clone(),
-            true,
-        ),
+        (Some(dir), _) => {
+            if !dir.join(CONFIG_FILE).is_file() {
+                bail!(
+                    "--resume {}: not a training run (no {CONFIG_FILE}); start one with `tfa train --out {}`",
+                    dir.display(),
+                    dir.display()
+                );
+            }
+            (
+                TrainConfig::load(&dir.join(CONFIG_FILE))?,
+                dir.clone(),
+                true,
+            )
+        }
         (None, Some(out)) => {
-            let base = match &args.config {
+            let mut base = match &args.config {
                 Some(path) => TrainConfig::load(path)?,
-                None => TrainConfig::thesis(),
+                None => TrainConfig::defaults_for(args.env.unwrap_or(EnvKind::Gait)),
             };
+            if let Some(path) = &args.env_config {
+                (base.env_config, base.environment) = (Some(path.clone()), None);
+            }
             (base, out.clone(), false)
         }
         (None, None) => bail!("either --out or --resume is required"),
@@ -204,15 +293,137 @@ fn resolve(args: &TrainArgs) -> anyhow::Result<(TrainConfig, PathBuf, bool)> {
             dir.join(CONFIG_FILE).display()
         );
     }
+    if resume {
+        resume_environment(
+            &mut config,
+            &dir.join(CONFIG_FILE),
+            args.allow_changed_inputs,
+        )?;
+    } else {
+        resolve_environment(&mut config, args.config.as_deref())?;
+    }
     Ok((config, dir, resume))
 }
 
-/// The environment named by the configuration.
+/// A new run's environment: `env_config` (file) or `[environment]` (from `config_file`, or the
+/// built-in one), with the training config's `obs`, and its source in `environment_inputs`
+/// (checksums: [`record_checksums`], when training starts). Non-gait runs store none.
+pub fn resolve_environment(
+    config: &mut TrainConfig,
+    config_file: Option<&Path>,
+) -> anyhow::Result<()> {
+    if config.env != EnvKind::Gait {
+        if let Some(path) = &config.env_config {
+            bail!(
+                "env_config {}: only the gait environment reads an environment file (env = {:?})",
+                path.display(),
+                config.env
+            );
+        }
+        (config.environment, config.environment_inputs) = (None, None);
+        return Ok(());
+    }
+    let (mut env, source) = match (config.env_config.take(), config.environment.take()) {
+        (Some(path), _) => (gait_env::EnvConfig::from_file(&path)?, Some(path)),
+        (None, Some(env)) => {
+            // Inline: its source is the training config; a run's config handed on keeps the
+            // source that run recorded.
+            let source = match &config.environment_inputs {
+                Some(inputs) => inputs.source.clone(),
+                None => config_file.map(Path::to_path_buf),
+            };
+            (env, source)
+        }
+        (None, None) => (gait_env::EnvConfig::thesis(), None),
+    };
+    env.obs = crate::policy::env_obs(config.obs);
+    config.environment_inputs = Some(EnvInputs {
+        source,
+        checksums: Default::default(),
+    });
+    config.environment = Some(env);
+    Ok(())
+}
+
+/// Takes the checksums of a new run's environment files (just before it trains, so they are those
+/// of the files it reads).
+pub fn record_checksums(config: &mut TrainConfig) -> anyhow::Result<()> {
+    if let (Some(env), Some(inputs)) = (&config.environment, &mut config.environment_inputs) {
+        *inputs = EnvInputs::of(env, inputs.source.take())?;
+    }
+    Ok(())
+}
+
+/// A resumed run's environment: the stored one, its files unchanged since training (or `allow`);
+/// a run from before environments were stored gets the built-in one (noted) and records it now.
+fn resume_environment(
+    config: &mut TrainConfig,
+    config_path: &Path,
+    allow: bool,
+) -> anyhow::Result<()> {
+    if config.env != EnvKind::Gait {
+        return Ok(());
+    }
+    let env = config.run_environment(config_path);
+    match &config.environment_inputs {
+        Some(inputs) => check_unchanged(inputs, &env, config_path, allow)?,
+        None => config.environment_inputs = Some(EnvInputs::of(&env, None)?),
+    }
+    config.environment = Some(env);
+    Ok(())
+}
+
+/// The environment named by the configuration, once the memory the run needs is known to be
+/// available: a one-environment probe gives the observation and action sizes, and the estimate
+/// ([`PpoConfig::memory_estimate`] plus [`EnvKind::bytes_per_env`] per environment) is checked
+/// before the environments and networks are allocated and before anything is written.
 fn make_env(config: &TrainConfig) -> anyhow::Result<Box<dyn VecEnvironment>> {
     let n = config.ppo.num_envs;
+    let probe = build_env(config, 1)?;
+    let p = &config.ppo;
+    let trainer = p.memory_estimate(probe.obs_dim(), probe.action_space().dim());
+    let envs = n as u128 * config.env.bytes_per_env();
+    crate::io::check_memory(
+        trainer + envs,
+        &format!(
+            "training (networks and buffers {}: hidden_width {} × hidden_layers {}, num_envs {} × num_steps {}; {n} environments {})",
+            crate::io::format_bytes(trainer),
+            p.hidden_width,
+            p.hidden_layers,
+            p.num_envs,
+            p.num_steps,
+            crate::io::format_bytes(envs)
+        ),
+        "reduce --hidden, --layers, --workers or --steps",
+    )?;
+    if n == 1 {
+        return Ok(probe);
+    }
+    drop(probe);
+    build_env(config, n)
+}
+
+impl EnvKind {
+    /// Memory of one environment (bytes), for [`make_env`]'s estimate: measured peak resident
+    /// memory per added environment (`/usr/bin/time -v tfa train --workers 2` vs `202`: 63 KB
+    /// for the gait environment, 1 KB for CartPole), rounded up four-fold.
+    fn bytes_per_env(self) -> u128 {
+        match self {
+            EnvKind::Gait => 256 << 10,
+            EnvKind::Cartpole | EnvKind::Pendulum => 4 << 10,
+        }
+    }
+}
+
+/// `n` environments of the configuration's kind.
+fn build_env(config: &TrainConfig, n: usize) -> anyhow::Result<Box<dyn VecEnvironment>> {
     Ok(match config.env {
         EnvKind::Gait => Box::new(GaitAdapter::new(
-            config.obs,
+            config.environment.clone().unwrap_or_else(|| {
+                let mut env = gait_env::EnvConfig::thesis();
+                env.obs = crate::policy::env_obs(config.obs);
+                env
+            }),
             config.predictor.as_deref(),
             n,
         )?),
@@ -221,9 +432,8 @@ fn make_env(config: &TrainConfig) -> anyhow::Result<Box<dyn VecEnvironment>> {
     })
 }
 
-/// `gait_env::VecEnv` seen through `ppo::VecEnvironment` (f32 ↔ f64, status mapping). The
-/// environment configuration is the embedded thesis one (`configs/env.toml`) with `obs` from the
-/// training configuration. Its snapshot (every environment's simulator and episode state, JSON) is
+/// `gait_env::VecEnv` seen through `ppo::VecEnvironment` (f32 ↔ f64, status mapping), for the
+/// run's resolved environment configuration. Its snapshot (every environment's simulator and episode state, JSON) is
 /// stored in the checkpoint, so `--resume` continues exactly.
 struct GaitAdapter {
     inner: gait_env::VecEnv,
@@ -232,16 +442,15 @@ struct GaitAdapter {
 }
 
 impl GaitAdapter {
-    fn new(obs: ObsLayout, predictor: Option<&Path>, num_envs: usize) -> anyhow::Result<Self> {
-        let mut env_config = gait_env::EnvConfig::thesis();
-        env_config.obs = match obs {
-            ObsLayout::Complete => gait_env::ObsLayout::Complete,
-            ObsLayout::Reduced => gait_env::ObsLayout::Reduced,
-            ObsLayout::Augmented => gait_env::ObsLayout::Augmented,
-        };
+    fn new(
+        env_config: gait_env::EnvConfig,
+        predictor: Option<&Path>,
+        num_envs: usize,
+    ) -> anyhow::Result<Self> {
         // Read only for `augmented` (the thesis config names one for every layout); without a
         // predictor file, `augmented` fails in `EnvSpec::load` with how to make one.
-        let predictor = match predictor.filter(|_| obs == ObsLayout::Augmented) {
+        let augmented = env_config.obs == gait_env::ObsLayout::Augmented;
+        let predictor = match predictor.filter(|_| augmented) {
             Some(path) => Some(
                 muscle_predictor::Predictor::load_for_env(path)
                     .with_context(|| format!("loading the muscle predictor {}", path.display()))?,
@@ -360,19 +569,40 @@ pub fn train_env(
             config.obs,
             config.ppo.categories
         ),
+        stop: Some(crate::signals::stop_on_signal()),
     };
     let fmt = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.1}"));
+    // Under nohup or a cluster job the bar hides itself: print the same figures as plain lines.
+    let plain = !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let started = std::time::Instant::now();
+    let mut first = None;
     let (trainer, history) = train_in_dir(&config.ppo, env.as_mut(), &options, &mut |m| {
-        bar.set_position(m.iteration);
-        bar.set_message(format!(
+        let figures = format!(
             "| {:.0} steps/s | return {} | length {}",
             m.sps,
             fmt(m.episodic_return),
             fmt(m.episodic_length)
-        ));
+        );
+        bar.set_position(m.iteration);
+        if plain {
+            let done_here = m.iteration + 1 - *first.get_or_insert(m.iteration);
+            eprintln!(
+                "{}",
+                progress_line(m.iteration, total, &figures, started.elapsed(), done_here)
+            );
+        }
+        bar.set_message(figures);
     })
     .with_context(|| format!("training in {}", dir.display()))?;
     bar.finish();
+    if trainer.iteration < total {
+        bail!(
+            "{}: stopped by a signal at iteration {} of {total} ({CHECKPOINT_FILE} written); continue with `tfa train --resume {}`",
+            dir.display(),
+            trainer.iteration,
+            dir.display()
+        );
+    }
     let last = history.iter().rev().find_map(|m| m.episodic_return);
     println!(
         "{}: {} iterations, {} steps, last mean episodic return {} (metrics.csv, checkpoint.bin, learning_curve.png)",
@@ -384,9 +614,80 @@ pub fn train_env(
     Ok(())
 }
 
+/// Refuses `--out DIR` for a new run when DIR holds a run's files (nothing is written): a new
+/// run would replace its metrics and configuration.
+fn refuse_existing_run(dir: &Path) -> anyhow::Result<()> {
+    let found = crate::io::run_files_in(dir);
+    if found.is_empty() {
+        return Ok(());
+    }
+    let what = if found.contains(&CONFIG_FILE) {
+        format!(
+            "continue it with `tfa train --resume {}`, or choose another --out",
+            dir.display()
+        )
+    } else {
+        "choose another --out (or remove the folder to start over)".to_string()
+    };
+    bail!(
+        "--out {}: already holds a run ({}); {what}",
+        dir.display(),
+        found.join(", ")
+    )
+}
+
+/// Trains a new run in `dir` from a configuration built in code (`tfa experiment`'s points): its
+/// environment is resolved as for `tfa train --out` ([`resolve_environment`]: an inline
+/// `environment` keeps the source its `environment_inputs` names), the checksums taken now.
+pub fn train_new(mut config: TrainConfig, dir: &Path) -> anyhow::Result<()> {
+    config
+        .ppo
+        .validate()
+        .context("invalid training configuration")?;
+    resolve_environment(&mut config, None)?;
+    record_checksums(&mut config)?;
+    let env = make_env(&config)?;
+    train_env(&config, env, dir, false)
+}
+
+/// One plain progress line (stderr not a terminal): `iteration i/n`, the bar's figures, elapsed
+/// time and the remaining time at the pace of the `done_here` iterations of this process.
+fn progress_line(
+    iteration: u64,
+    total: u64,
+    figures: &str,
+    elapsed: std::time::Duration,
+    done_here: u64,
+) -> String {
+    let hms = |s: f64| {
+        let s = s.max(0.0).round() as u64;
+        format!("{:02}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+    };
+    let per = elapsed.as_secs_f64() / done_here.max(1) as f64;
+    format!(
+        "iteration {iteration}/{total} {figures} [{}, eta {}]",
+        hms(elapsed.as_secs_f64()),
+        hms(per * total.saturating_sub(iteration) as f64)
+    )
+}
+
 /// Runs `tfa train`.
 pub fn run(args: TrainArgs) -> anyhow::Result<()> {
-    let (config, dir, resume) = resolve(&args)?;
+    let (mut config, dir, mut resume) = resolve(&args)?;
+    if resume && !dir.join(CHECKPOINT_FILE).is_file() {
+        // Killed during its first iteration (every later one is checkpointed or re-run from the
+        // last checkpoint anyway): nothing to lose, so start it over with its own configuration.
+        eprintln!(
+            "tfa: note: {} has no {CHECKPOINT_FILE} yet (stopped during its first iteration): training it from iteration 0 with its {CONFIG_FILE}",
+            dir.display()
+        );
+        resume = false;
+    } else if !resume {
+        refuse_existing_run(&dir)?;
+    }
+    if !resume {
+        record_checksums(&mut config)?;
+    }
     let mut env = make_env(&config)?;
     if args.init == Some(InitKind::StaticOpt) {
         warm_start(&config, env.as_mut(), &dir)?;
@@ -406,12 +707,11 @@ fn warm_start(
     if config.env != EnvKind::Gait {
         bail!("--init static-opt needs --env gait");
     }
-    let obs = match config.obs {
-        ObsLayout::Complete => gait_env::ObsLayout::Complete,
-        ObsLayout::Reduced => gait_env::ObsLayout::Reduced,
-        ObsLayout::Augmented => gait_env::ObsLayout::Augmented,
-    };
-    let data = super::static_opt::warm_start_dataset(obs)?;
+    let env_config = config
+        .environment
+        .clone()
+        .context("the run's environment is resolved before the warm start")?;
+    let data = super::static_opt::warm_start_dataset(env_config)?;
     let bc = ppo::behaviour_cloning::BcConfig {
         seed: config.ppo.seed,
         ..Default::default()
@@ -462,6 +762,27 @@ mod tests {
         assert_eq!(c.ppo, PpoConfig::default());
         let text = toml::to_string(&c).unwrap();
         assert_eq!(toml::from_str::<TrainConfig>(&text).unwrap(), c);
+    }
+
+    #[test]
+    fn classic_control_defaults_are_small() {
+        for env in [EnvKind::Cartpole, EnvKind::Pendulum] {
+            let c = TrainConfig::defaults_for(env);
+            assert_eq!(c.env, env);
+            c.ppo.validate().unwrap();
+            let steps = c.ppo.batch_size() * c.ppo.iterations;
+            assert!(steps <= 500_000, "{env:?}: {steps} steps");
+        }
+        let c = TrainConfig::defaults_for(EnvKind::Cartpole);
+        // CleanRL's CartPole budget: 4 × 128 × 976 ≈ 500 k steps.
+        assert_eq!(
+            (c.ppo.num_envs, c.ppo.num_steps, c.ppo.iterations),
+            (4, 128, 976)
+        );
+        assert_eq!(
+            TrainConfig::defaults_for(EnvKind::Gait),
+            TrainConfig::thesis()
+        );
     }
 
     #[test]
