@@ -32,6 +32,15 @@ pub enum AnalysisError {
     },
 }
 
+impl From<atomic_io::WriteError> for AnalysisError {
+    fn from(e: atomic_io::WriteError) -> AnalysisError {
+        AnalysisError::Io {
+            source: e.io_error(),
+            path: e.path,
+        }
+    }
+}
+
 impl AnalysisError {
     /// Shorthand for [`AnalysisError::Input`].
     pub(crate) fn input(field: impl Into<String>, expected: impl Into<String>) -> Self {

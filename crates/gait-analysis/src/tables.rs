@@ -288,11 +288,12 @@ fn finish_csv(w: csv::Writer<Vec<u8>>) -> Result<String> {
         .map_err(|e| AnalysisError::input("csv table", format!("not UTF-8: {e}")))
 }
 
-fn write_file(path: &Path, contents: &str) -> Result<()> {
-    std::fs::write(path, contents).map_err(|source| AnalysisError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+/// Writes a table's markdown and CSV files, both or neither ([`atomic_io::write_all_atomic`]).
+fn write_pair(markdown_path: &Path, markdown: String, csv_path: &Path, csv: String) -> Result<()> {
+    Ok(atomic_io::write_all_atomic(&[
+        (markdown_path, markdown),
+        (csv_path, csv),
+    ])?)
 }
 
 /// Writes Table 4.6 as markdown to `markdown_path` and CSV to `csv_path`.
@@ -301,8 +302,12 @@ pub fn write_left_right_table(
     markdown_path: &Path,
     csv_path: &Path,
 ) -> Result<()> {
-    write_file(markdown_path, &left_right_markdown(runs))?;
-    write_file(csv_path, &left_right_csv(runs)?)
+    write_pair(
+        markdown_path,
+        left_right_markdown(runs),
+        csv_path,
+        left_right_csv(runs)?,
+    )
 }
 
 /// Writes Table 4.7 as markdown to `markdown_path` and CSV to `csv_path`.
@@ -311,8 +316,12 @@ pub fn write_model_imitation_table(
     markdown_path: &Path,
     csv_path: &Path,
 ) -> Result<()> {
-    write_file(markdown_path, &model_imitation_markdown(runs))?;
-    write_file(csv_path, &model_imitation_csv(runs)?)
+    write_pair(
+        markdown_path,
+        model_imitation_markdown(runs),
+        csv_path,
+        model_imitation_csv(runs)?,
+    )
 }
 
 #[cfg(test)]

@@ -93,3 +93,12 @@ pub enum EnvError {
     #[error("{0}")]
     Invalid(String),
 }
+
+impl From<atomic_io::WriteError> for EnvError {
+    fn from(e: atomic_io::WriteError) -> EnvError {
+        EnvError::Record {
+            problem: e.reason(),
+            file: e.path,
+        }
+    }
+}

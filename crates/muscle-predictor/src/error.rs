@@ -43,6 +43,15 @@ pub enum PredictorError {
     Invalid(String),
 }
 
+impl From<atomic_io::WriteError> for PredictorError {
+    fn from(e: atomic_io::WriteError) -> PredictorError {
+        PredictorError::Io {
+            source: e.io_error(),
+            file: e.path,
+        }
+    }
+}
+
 impl PredictorError {
     /// An [`PredictorError::Io`] for `file`.
     pub fn io(file: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> PredictorError {

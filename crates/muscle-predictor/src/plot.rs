@@ -6,8 +6,8 @@ use plotters::prelude::*;
 
 use crate::error::PredictorError;
 
-/// Draws the training and validation MAE per epoch into a PNG at `path` (drawn to `<stem>.tmp.png`,
-/// then renamed); the best epoch is marked.
+/// Draws the training and validation MAE per epoch into a PNG at `path` (drawn into an
+/// [`atomic_io::PendingFile`], committed once complete); the best epoch is marked.
 pub fn loss_curve(
     path: &Path,
     train: &[f64],
@@ -15,10 +15,10 @@ pub fn loss_curve(
     best_epoch: usize,
     title: &str,
 ) -> Result<(), PredictorError> {
-    let tmp = path.with_extension("tmp.png");
     let fail = |e: String| PredictorError::file(path, format!("cannot draw the loss curve: {e}"));
+    let pending = atomic_io::PendingFile::create(path)?;
     {
-        let root = BitMapBackend::new(&tmp, (900, 560)).into_drawing_area();
+        let root = BitMapBackend::new(pending.temp_path(), (900, 560)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
         let epochs = train.len().max(validation.len()).max(2) as f64;
         let finite = train.iter().chain(validation).filter(|v| v.is_finite());
@@ -72,5 +72,5 @@ pub fn loss_curve(
             .map_err(|e| fail(e.to_string()))?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
-    std::fs::rename(&tmp, path).map_err(PredictorError::io(path))
+    Ok(pending.commit()?)
 }

@@ -158,17 +158,9 @@ impl ArchiveWriter {
     }
 }
 
-/// Writes `bytes` to `<path>.tmp`, then renames it onto `path`, so readers never see a partial file.
+/// [`atomic_io::write_atomic`] with the error as an [`NnError`], so readers never see a partial file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), NnError> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = std::path::PathBuf::from(tmp);
-    let io = |source| NnError::Io {
-        path: path.display().to_string(),
-        source,
-    };
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    atomic_io::write_atomic(path, bytes).map_err(NnError::from)
 }
 
 /// A parsed archive: named records, looked up by typed accessors that fail with one-line errors.

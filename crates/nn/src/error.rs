@@ -26,3 +26,12 @@ pub enum NnError {
         message: String,
     },
 }
+
+impl From<atomic_io::WriteError> for NnError {
+    fn from(e: atomic_io::WriteError) -> NnError {
+        NnError::Io {
+            path: e.path.display().to_string(),
+            source: e.io_error(),
+        }
+    }
+}

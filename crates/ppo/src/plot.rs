@@ -7,8 +7,9 @@ use plotters::prelude::*;
 
 use crate::{PpoError, metrics::IterationMetrics};
 
-/// Draws the learning curve of `history` into a PNG at `path` (written to a temporary
-/// `<stem>.tmp.png` and renamed). Iterations without finished episodes are skipped.
+/// Draws the learning curve of `history` into a PNG at `path` (drawn into an
+/// [`atomic_io::PendingFile`], committed once complete). Iterations without finished episodes are
+/// skipped.
 pub fn learning_curve(
     path: &Path,
     history: &[IterationMetrics],
@@ -24,15 +25,15 @@ pub fn learning_curve(
             ))
         })
         .collect();
-    let tmp = path.with_extension("tmp.png");
     let fail = |e: String| {
         PpoError::Run(format!(
             "{}: cannot draw the learning curve: {e}",
             path.display()
         ))
     };
+    let pending = atomic_io::PendingFile::create(path).map_err(|e| fail(e.reason()))?;
     {
-        let root = BitMapBackend::new(&tmp, (900, 560)).into_drawing_area();
+        let root = BitMapBackend::new(pending.temp_path(), (900, 560)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
         let x_max = history.last().map_or(1.0, |m| m.iteration as f64).max(1.0);
         let (mut lo, mut hi) = points.iter().fold(
@@ -87,5 +88,5 @@ pub fn learning_curve(
             .map_err(|e| fail(e.to_string()))?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| fail(e.to_string()))
+    pending.commit().map_err(|e| fail(e.reason()))
 }

@@ -19,12 +19,10 @@ pub fn load_model(path: &Path) -> anyhow::Result<Model> {
     model.with_context(|| format!("loading model {}", path.display()))
 }
 
-/// Writes `<path>.tmp`, then renames it to `path` (a crash never leaves a half-written file).
+/// Writes `text` to `path` with [`atomic_io::write_atomic`] (same-folder temporary file, fsync,
+/// rename, folder fsync): a crash or error never leaves a half-written file or a temporary one.
 pub fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
-    let tmp = PathBuf::from(format!("{}.tmp", path.display()));
-    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+    Ok(atomic_io::write_atomic(path, text)?)
 }
 
 /// The path of the resolved configuration written next to an output file: `<out>.config.toml`.

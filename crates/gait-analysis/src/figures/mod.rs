@@ -72,7 +72,8 @@ pub(crate) fn phase_colour(phase: GaitPhase) -> RGBColor {
     }
 }
 
-/// Creates `path`'s parent directory, draws on a white `size` canvas and writes the PNG.
+/// Creates `path`'s parent directory, draws on a white `size` canvas and writes the PNG atomically
+/// (drawn into an [`atomic_io::PendingFile`], committed once complete).
 pub(crate) fn render<F>(path: &Path, size: (u32, u32), draw: F) -> Result<()>
 where
     F: FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
@@ -87,11 +88,14 @@ where
         path: path.to_path_buf(),
         message: e.to_string(),
     };
-    let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| plot_err(e.into()))?;
-    draw(&root).map_err(plot_err)?;
-    root.present().map_err(|e| plot_err(e.into()))?;
-    Ok(())
+    let pending = atomic_io::PendingFile::create(path)?;
+    {
+        let root = BitMapBackend::new(pending.temp_path(), size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(e.into()))?;
+        draw(&root).map_err(plot_err)?;
+        root.present().map_err(|e| plot_err(e.into()))?;
+    }
+    Ok(pending.commit()?)
 }
 
 /// Range covering all `values` with 8 % padding (a unit range around a constant).

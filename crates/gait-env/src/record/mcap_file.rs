@@ -92,11 +92,12 @@ pub struct RecordingCounts {
     pub state: u64,
 }
 
-/// An MCAP file being written (to `<path>.tmp`, renamed on [`McapRecorder::finish`]).
+/// An MCAP file being written (to an [`atomic_io::PendingFile`], committed on
+/// [`McapRecorder::finish`]; no partial or temporary file is left if it is dropped unfinished).
 pub struct McapRecorder {
     writer: mcap::Writer<BufWriter<File>>,
     path: PathBuf,
-    tmp: PathBuf,
+    pending: atomic_io::PendingFile,
     scene_channel: u16,
     state_channel: u16,
     counts: RecordingCounts,
@@ -105,15 +106,12 @@ pub struct McapRecorder {
 impl McapRecorder {
     /// Creates the file, its schemas and channels, and the config metadata (`config_toml`).
     pub fn create(path: &Path, config_toml: &str) -> Result<McapRecorder, EnvError> {
-        let mut tmp = path.as_os_str().to_owned();
-        tmp.push(".tmp");
-        let tmp = PathBuf::from(tmp);
         let err = |e: &dyn std::fmt::Display| EnvError::Record {
             file: path.to_path_buf(),
             problem: e.to_string(),
         };
-        let file = File::create(&tmp)
-            .map_err(|e| err(&format!("cannot create {}: {e}", tmp.display())))?;
+        let pending = atomic_io::PendingFile::create(path).map_err(|e| err(&e.reason()))?;
+        let file = pending.open().map_err(|e| err(&e.reason()))?;
         let mut writer = mcap::WriteOptions::new()
             .compression(None)
             .profile("")
@@ -141,7 +139,7 @@ impl McapRecorder {
         Ok(McapRecorder {
             writer,
             path: path.to_path_buf(),
-            tmp,
+            pending,
             scene_channel,
             state_channel,
             counts: RecordingCounts::default(),
@@ -192,23 +190,29 @@ impl McapRecorder {
         self.counts
     }
 
-    /// Writes the summary, closes the file and renames it into place.
-    pub fn finish(mut self) -> Result<RecordingCounts, EnvError> {
+    /// Writes the summary, closes the file and commits it into place.
+    pub fn finish(self) -> Result<RecordingCounts, EnvError> {
+        let (pending, counts) = self.finish_pending()?;
+        let path = pending.target().to_path_buf();
+        pending.commit().map_err(|e| EnvError::Record {
+            file: path,
+            problem: e.reason(),
+        })?;
+        Ok(counts)
+    }
+
+    /// Writes the summary and closes the file, leaving it uncommitted: the caller commits it with
+    /// other outputs (`atomic_io::commit_all`).
+    pub fn finish_pending(mut self) -> Result<(atomic_io::PendingFile, RecordingCounts), EnvError> {
         let err = |e: &dyn std::fmt::Display| EnvError::Record {
             file: self.path.clone(),
             problem: e.to_string(),
         };
         self.writer.finish().map_err(|e| err(&e))?;
-        let file = self
-            .writer
+        self.writer
             .into_inner()
             .into_inner()
             .map_err(|e| err(&format!("cannot flush: {}", e.error())))?;
-        file.sync_all()
-            .map_err(|e| err(&format!("cannot sync: {e}")))?;
-        drop(file);
-        std::fs::rename(&self.tmp, &self.path)
-            .map_err(|e| err(&format!("cannot rename {}: {e}", self.tmp.display())))?;
-        Ok(self.counts)
+        Ok((self.pending, self.counts))
     }
 }

@@ -47,15 +47,19 @@ impl MotRecorder {
 
     /// Writes the `.mot` (atomically) with `coordinates` as column names (model order).
     pub fn write(&self, path: &Path, name: &str, coordinates: &[String]) -> Result<(), EnvError> {
-        let motion = Motion {
+        Ok(self.motion(coordinates).write_mot(path, name)?)
+    }
+
+    /// The rows as a [`Motion`] with `coordinates` as column names (model order).
+    pub fn motion(&self, coordinates: &[String]) -> Motion {
+        Motion {
             time: self.time.clone(),
             coordinates: coordinates.to_vec(),
             values: self.values.clone(),
             speeds: Some(self.speeds.clone()),
             defaulted: Vec::new(),
             ignored_columns: Vec::new(),
-        };
-        Ok(motion.write_mot(path, name)?)
+        }
     }
 }
 
@@ -115,13 +119,15 @@ impl Recorder {
         Ok(())
     }
 
-    /// Finishes the MCAP file (and writes the `.mot` to `mot_path` if collected).
+    /// Finishes the MCAP file and writes the `.mot` to `mot_path` if collected: both or neither
+    /// ([`atomic_io::commit_all`]).
     pub fn finish(
         self,
         env: &GaitEnv,
         mot_path: Option<&Path>,
     ) -> Result<RecordingCounts, EnvError> {
-        let counts = self.mcap.finish()?;
+        let (mcap, counts) = self.mcap.finish_pending()?;
+        let mut outputs = vec![mcap];
         if let (Some(mot), Some(path)) = (&self.mot, mot_path) {
             let names: Vec<String> = env
                 .spec()
@@ -130,8 +136,13 @@ impl Recorder {
                 .iter()
                 .map(|c| c.name.clone())
                 .collect();
-            mot.write(path, &env.spec().model().name, &names)?;
+            let text = mot.motion(&names).mot_text(&env.spec().model().name);
+            outputs.push(atomic_io::PendingFile::with_contents(
+                path,
+                text.as_bytes(),
+            )?);
         }
+        atomic_io::commit_all(outputs)?;
         Ok(counts)
     }
 }

@@ -229,12 +229,16 @@ pub fn inverse_dynamics_of(
 
 impl IdResult {
     /// Writes `time`, `<coordinate>` (τ, N·m or N) for every unlocked coordinate, then
-    /// `<foot>_grf_x/y/z` (N, ground) per foot; to `<path>.tmp`, then renamed. Pelvis columns are the
-    /// residual forces and moments.
+    /// `<foot>_grf_x/y/z` (N, ground) per foot, atomically ([`atomic_io::write_atomic`]). Pelvis
+    /// columns are the residual forces and moments.
     pub fn write_csv(&self, model: &Model, path: &std::path::Path) -> std::io::Result<()> {
-        use std::io::Write as _;
-        let tmp = path.with_extension("csv.tmp");
-        let mut out = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+        Ok(atomic_io::write_atomic(path, self.csv_text(model))?)
+    }
+
+    /// The table of [`IdResult::write_csv`] as text.
+    pub fn csv_text(&self, model: &Model) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::new();
         let unlocked: Vec<usize> = model.unlocked_coordinates().map(|(c, _)| c).collect();
         let mut header = vec!["time".to_string()];
         header.extend(unlocked.iter().map(|&c| model.coordinates[c].name.clone()));
@@ -243,17 +247,16 @@ impl IdResult {
                 header.push(format!("{}_grf_{axis}", force.name));
             }
         }
-        writeln!(out, "{}", header.join(","))?;
+        // Writing into a String cannot fail.
+        let _ = writeln!(out, "{}", header.join(","));
         for (f, frame) in self.frames.iter().enumerate() {
             let mut row = vec![format!("{}", self.time[f])];
             row.extend(unlocked.iter().map(|&c| format!("{}", frame.tau[c])));
             for grf in &frame.foot_forces {
                 row.extend(grf.iter().map(|v| format!("{v}")));
             }
-            writeln!(out, "{}", row.join(","))?;
+            let _ = writeln!(out, "{}", row.join(","));
         }
-        out.flush()?;
-        drop(out);
-        std::fs::rename(&tmp, path)
+        out
     }
 }

@@ -891,22 +891,6 @@ fn with_ext(stem: &Path, ext: &str) -> PathBuf {
     PathBuf::from(s)
 }
 
-fn write_atomic(path: &Path, text: &str) -> Result<(), ModelError> {
-    let io = |source| ModelError::Io {
-        path: path.to_path_buf(),
-        error: source,
-    };
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(io)?;
-    }
-    let tmp = with_ext(path, "tmp");
-    std::fs::write(&tmp, text).map_err(|source| ModelError::Io {
-        path: tmp.clone(),
-        error: source,
-    })?;
-    std::fs::rename(&tmp, path).map_err(io)
-}
-
 /// The two files' contents for `m` as (urdf, toml); `stem` names the TOML in the URDF's comments.
 pub(crate) fn render(m: &Model, stem: &Path) -> Result<(String, String), ModelError> {
     let toml_path = with_ext(stem, "toml");
@@ -934,8 +918,20 @@ pub(crate) fn render(m: &Model, stem: &Path) -> Result<(String, String), ModelEr
 pub(super) fn write(m: &Model, stem: &Path) -> Result<(), ModelError> {
     m.validate()?;
     let (urdf, toml) = render(m, stem)?;
-    write_atomic(&with_ext(stem, "urdf"), &urdf)?;
-    write_atomic(&with_ext(stem, "toml"), &toml)
+    let (urdf_path, toml_path) = (with_ext(stem, "urdf"), with_ext(stem, "toml"));
+    if let Some(dir) = urdf_path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|error| ModelError::Io {
+            path: dir.to_path_buf(),
+            error,
+        })?;
+    }
+    // Both or neither: a URDF beside the previous model's TOML would load as a wrong model.
+    atomic_io::write_all_atomic(&[(&urdf_path, urdf), (&toml_path, toml)]).map_err(|e| {
+        ModelError::Io {
+            error: e.io_error(),
+            path: e.path,
+        }
+    })
 }
 
 // ---------------------------------------------------------------------------------------------

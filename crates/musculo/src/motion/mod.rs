@@ -203,9 +203,14 @@ impl Motion {
     }
 
     /// Writes an OpenSim `.mot` file (`inDegrees=no`: radians and metres; speeds as `<coordinate>_speed`
-    /// columns when present), atomically (`<path>.tmp`, then rename).
+    /// columns when present), atomically ([`atomic_io::write_atomic`]).
     pub fn write_mot(&self, path: &Path, name: &str) -> Result<(), MotionError> {
         write::write_mot(self, path, name)
+    }
+
+    /// The text [`Motion::write_mot`] writes (for a set of outputs written all or nothing).
+    pub fn mot_text(&self, name: &str) -> String {
+        write::mot_text(self, name)
     }
 }
 

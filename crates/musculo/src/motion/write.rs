@@ -7,6 +7,12 @@ use super::{Motion, MotionError};
 
 /// Writes `motion` as an OpenSim `.mot` (see [`Motion::write_mot`]).
 pub(super) fn write_mot(motion: &Motion, path: &Path, name: &str) -> Result<(), MotionError> {
+    atomic_io::write_atomic(path, mot_text(motion, name))
+        .map_err(|e| MotionError::new(path, None, None, format!("cannot write: {}", e.reason())))
+}
+
+/// The `.mot` text of `motion` (see [`Motion::mot_text`]).
+pub(super) fn mot_text(motion: &Motion, name: &str) -> String {
     let n = motion.n_coordinates();
     let with_speeds = motion.speeds.is_some();
     let n_columns = 1 + n * if with_speeds { 2 } else { 1 };
@@ -39,12 +45,7 @@ pub(super) fn write_mot(motion: &Motion, path: &Path, name: &str) -> Result<(), 
         }
         text.push('\n');
     }
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = std::path::PathBuf::from(tmp);
-    let io = |e: std::io::Error| MotionError::new(path, None, None, format!("cannot write: {e}"));
-    std::fs::write(&tmp, text).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    text
 }
 
 /// The imitation-data CSV text of `motion` (see [`Motion::imitation_csv`]).

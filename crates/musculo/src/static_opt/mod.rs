@@ -39,7 +39,6 @@
 pub mod capacity;
 mod qp;
 
-use std::io::Write;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -190,14 +189,18 @@ impl StaticOptResult {
     /// Writes the per-frame table: `time`, activations (muscle names), actuator controls (actuator
     /// names), residual controls (`residual_<coordinate>`), reserve controls (`reserve_<coordinate>`),
     /// `<coordinate>_torque_residual` for every
-    /// unlocked coordinate, `status`. Written to `<path>.tmp`, then renamed.
+    /// unlocked coordinate, `status`; atomically ([`atomic_io::write_atomic`]).
     pub fn write_csv(&self, path: &Path) -> Result<(), StaticOptError> {
-        let io = |problem| StaticOptError::Io {
+        atomic_io::write_atomic(path, self.csv_text()).map_err(|e| StaticOptError::Io {
             path: path.display().to_string(),
-            problem,
-        };
-        let tmp = path.with_extension("csv.tmp");
-        let mut out = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(io)?);
+            problem: e.io_error(),
+        })
+    }
+
+    /// The per-frame table of [`StaticOptResult::write_csv`] as text.
+    pub fn csv_text(&self) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::new();
         let mut header = vec!["time".to_string()];
         header.extend(self.muscles.iter().cloned());
         header.extend(self.actuators.iter().cloned());
@@ -209,7 +212,8 @@ impl StaticOptResult {
                 .map(|c| format!("{c}_torque_residual")),
         );
         header.push("status".into());
-        writeln!(out, "{}", header.join(",")).map_err(io)?;
+        // Writing into a String cannot fail.
+        let _ = writeln!(out, "{}", header.join(","));
         let (nm, na, nr, nc) = (
             self.muscles.len(),
             self.actuators.len(),
@@ -245,11 +249,9 @@ impl StaticOptResult {
                     .map(|v| format!("{v:e}")),
             );
             row.push(self.status[f].name().into());
-            writeln!(out, "{}", row.join(",")).map_err(io)?;
+            let _ = writeln!(out, "{}", row.join(","));
         }
-        out.flush().map_err(io)?;
-        drop(out);
-        std::fs::rename(&tmp, path).map_err(io)
+        out
     }
 }
 

@@ -13,7 +13,7 @@ use musculo::motion::Motion;
 use musculo::static_opt::{StaticOptConfig, static_optimization};
 use serde::Serialize;
 
-use crate::io::{config_path_for, load_model, write_atomic};
+use crate::io::{config_path_for, load_model};
 
 /// Flags of `tfa static-opt`.
 #[derive(clap::Args, Debug)]
@@ -75,15 +75,6 @@ pub fn run(args: StaticOptArgs) -> anyhow::Result<()> {
     let result = static_optimization(model.clone(), &motion, &config)
         .with_context(|| format!("static optimization of {}", args.motion.display()))?;
     let elapsed = start.elapsed().as_secs_f64();
-    result
-        .write_csv(&args.out)
-        .context("writing the static-optimization table")?;
-    if let Some(id_out) = &args.id_out {
-        result
-            .inverse_dynamics
-            .write_csv(&model, id_out)
-            .with_context(|| format!("writing {}", id_out.display()))?;
-    }
     let resolved = ResolvedConfig {
         command: "static-opt",
         model: args.model.display().to_string(),
@@ -94,7 +85,13 @@ pub fn run(args: StaticOptArgs) -> anyhow::Result<()> {
         static_opt: config,
     };
     let toml = toml::to_string(&resolved).context("serialising the resolved config")?;
-    write_atomic(&config_path_for(&args.out), &toml)?;
+    // All or nothing: a table beside another run's inverse dynamics (or config) would mislead.
+    let mut outputs = vec![(args.out.clone(), result.csv_text())];
+    if let Some(id_out) = &args.id_out {
+        outputs.push((id_out.clone(), result.inverse_dynamics.csv_text(&model)));
+    }
+    outputs.push((config_path_for(&args.out), toml));
+    atomic_io::write_all_atomic(&outputs).context("writing the static-optimization outputs")?;
     let solved = result.status.iter().filter(|s| s.is_solved()).count();
     let mut unsolved: Vec<String> = Vec::new();
     for (f, s) in result.status.iter().enumerate() {
