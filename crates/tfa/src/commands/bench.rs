@@ -13,7 +13,6 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::Context as _;
-use musculo::motion::Motion;
 use musculo::sim::{InitialState, Sim, SimConfig, StepStatus};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -52,6 +51,10 @@ pub struct BenchArgs {
     /// 10 × 1-ms steps per control step, the same rounds, steps and seed) and print `ratio_to_mujoco`.
     #[arg(long)]
     pub mujoco: Option<PathBuf>,
+    /// Hold the unlocked coordinates the motion has no column for at the model default (each named in
+    /// a warning) instead of refusing the motion.
+    #[arg(long)]
+    pub allow_missing_coordinates: bool,
 }
 
 /// Runs `tfa bench`.
@@ -61,7 +64,13 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         mujoco::check(xml)?;
     }
     let model = Arc::new(load_model(&args.model)?);
-    let motion = Motion::read(&args.motion, &model).context("reading the start states")?;
+    let motion = crate::io::read_motion(
+        &args.motion,
+        &model,
+        args.allow_missing_coordinates,
+        "bench",
+    )
+    .context("reading the start states")?;
     let mut config = SimConfig::default();
     if let Some(substeps) = args.substeps {
         config.substeps = usize::try_from(substeps).context("--substeps")?;

@@ -6,11 +6,12 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::{Context as _, bail};
-use musculo::motion::Motion;
 use musculo::sim::{InitialState, Sim, SimConfig, StepStatus};
 use serde::Serialize;
 
-use crate::io::{config_path_for, load_model, write_atomic};
+use crate::io::{
+    config_path_for, load_model, missing_unlocked_coordinates, read_motion, write_atomic,
+};
 
 /// Flags of `tfa sim`.
 #[derive(clap::Args, Debug)]
@@ -42,6 +43,10 @@ pub struct SimArgs {
     /// 4.6's loop exactly: a sphere separating fast removes the force of the foot's later spheres).
     #[arg(long, value_parser = crate::io::parse_contact)]
     pub contact: Option<musculo::sim::ContactModel>,
+    /// Hold the unlocked coordinates the motion has no column for at the model default (each named in
+    /// a warning) instead of refusing the motion.
+    #[arg(long)]
+    pub allow_missing_coordinates: bool,
 }
 
 #[derive(Serialize)]
@@ -50,6 +55,8 @@ struct Resolved {
     model: String,
     init_motion: String,
     init_frame: usize,
+    /// Unlocked coordinates the motion had no column for, held at the model default.
+    defaulted_coordinates: Vec<String>,
     raise_m: f64,
     controls: String,
     out: String,
@@ -181,7 +188,8 @@ fn row(sim: &Sim, out: &mut String) {
 pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let model = Arc::new(load_model(&args.model)?);
     let (motion_path, frame) = parse_init(&args.init)?;
-    let motion = Motion::read(&motion_path, &model).context("reading the initial-state motion")?;
+    let motion = read_motion(&motion_path, &model, args.allow_missing_coordinates, "sim")
+        .context("reading the initial-state motion")?;
     if frame >= motion.n_frames() {
         bail!(
             "--init {}: frame {frame} is out of range (the motion has {} frames)",
@@ -235,6 +243,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         model: args.model.display().to_string(),
         init_motion: motion_path.display().to_string(),
         init_frame: frame,
+        defaulted_coordinates: missing_unlocked_coordinates(&model, &motion),
         raise_m: args.raise,
         controls: args.controls.display().to_string(),
         out: args.out.display().to_string(),

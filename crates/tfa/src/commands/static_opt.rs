@@ -9,11 +9,10 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::Context as _;
-use musculo::motion::Motion;
 use musculo::static_opt::{StaticOptConfig, static_optimization};
 use serde::Serialize;
 
-use crate::io::{config_path_for, load_model};
+use crate::io::{config_path_for, load_model, missing_unlocked_coordinates, read_motion};
 
 /// Flags of `tfa static-opt`.
 #[derive(clap::Args, Debug)]
@@ -45,6 +44,10 @@ pub struct StaticOptArgs {
     /// Include the muscles' passive fibre force in the torque balance (OpenSim's SO does not).
     #[arg(long)]
     pub passive: bool,
+    /// Hold the unlocked coordinates the motion has no column for at the model default (each named in
+    /// a warning) instead of refusing the motion.
+    #[arg(long)]
+    pub allow_missing_coordinates: bool,
 }
 
 /// The resolved inputs, written next to the output.
@@ -56,13 +59,21 @@ struct ResolvedConfig {
     out: String,
     id_out: Option<String>,
     frames: usize,
+    /// Unlocked coordinates the motion had no column for, held at the model default.
+    defaulted_coordinates: Vec<String>,
     static_opt: StaticOptConfig,
 }
 
 /// Runs `tfa static-opt`.
 pub fn run(args: StaticOptArgs) -> anyhow::Result<()> {
     let model = Arc::new(load_model(&args.model)?);
-    let mut motion = Motion::read(&args.motion, &model).context("reading the motion")?;
+    let mut motion = read_motion(
+        &args.motion,
+        &model,
+        args.allow_missing_coordinates,
+        "static-opt",
+    )
+    .context("reading the motion")?;
     motion.hold_locked_coordinates(&model);
     let config = StaticOptConfig {
         exponent: args.exponent,
@@ -82,6 +93,7 @@ pub fn run(args: StaticOptArgs) -> anyhow::Result<()> {
         out: args.out.display().to_string(),
         id_out: args.id_out.as_ref().map(|p| p.display().to_string()),
         frames: result.n_frames(),
+        defaulted_coordinates: missing_unlocked_coordinates(&model, &motion),
         static_opt: config,
     };
     let toml = toml::to_string(&resolved).context("serialising the resolved config")?;
