@@ -13,7 +13,8 @@
 //!   `num_envs · chunk_steps` rows (the last chunk only as many as `--steps` still needs). A resumed
 //!   collection continues at the first uncommitted chunk, so it yields the same rows as an
 //!   uninterrupted one.
-//! - A row whose muscle values are not representable (a diverged state) is skipped.
+//! - A row whose muscle values are not representable (a diverged state), or with a value the dataset
+//!   refuses ([`crate::dataset::value_in_range`]), is skipped.
 //! - A simulator failure (e.g. a reset frame where a muscle has no fibre equilibrium) ends its chunk
 //!   early: the rows before it are kept and the next chunk starts afresh (still seeded by its index,
 //!   so resumption stays exact). 20 empty chunks in a row end the collection with the error.
@@ -33,7 +34,7 @@ use gait_env::{
 use serde::{Deserialize, Serialize};
 
 use crate::config::PredictorConfig;
-use crate::dataset::{DatasetHeader, DatasetWriter};
+use crate::dataset::{DatasetHeader, DatasetWriter, value_in_range};
 use crate::error::PredictorError;
 
 /// Seed stream label of collection.
@@ -211,13 +212,14 @@ pub fn collect(
                     if rows.len() / cols >= want {
                         return Ok(());
                     }
-                    if !vec_env.env(i).normalised_muscles(&mut muscles) {
+                    let obs = &vec_env.observations()[i * N_REDUCED..(i + 1) * N_REDUCED];
+                    if !vec_env.env(i).normalised_muscles(&mut muscles)
+                        || !obs.iter().chain(&muscles).all(|&v| value_in_range(v))
+                    {
                         skipped += 1;
                         continue;
                     }
-                    rows.extend_from_slice(
-                        &vec_env.observations()[i * N_REDUCED..(i + 1) * N_REDUCED],
-                    );
+                    rows.extend_from_slice(obs);
                     rows.extend_from_slice(&muscles);
                 }
             }

@@ -37,6 +37,9 @@ const CV: u64 = 11;
 /// The settings a stored result was made with (a resumed sweep must match them).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CvSettings {
+    /// [`Dataset::fingerprint`] of the data (empty in results written before it was recorded).
+    #[serde(default)]
+    pub data_fingerprint: String,
     /// Rows of the dataset.
     pub rows: usize,
     /// Training rows cross-validated (all of the training part, or the `max_rows` subset).
@@ -159,6 +162,7 @@ pub fn cross_validate(
         .map(|f| Standardizer::fit(&data.inputs, &f.train))
         .collect();
     let settings = CvSettings {
+        data_fingerprint: data.fingerprint(),
         rows: data.len(),
         cv_rows: cv_rows.len(),
         folds: k,
@@ -175,6 +179,7 @@ pub fn cross_validate(
         let path = result_path(out, arch);
         if path.exists() {
             let r = read_result(&path)?;
+            check_data(&r, &path, &settings.data_fingerprint)?;
             if r.settings != settings {
                 return Err(PredictorError::file(
                     &path,
@@ -248,6 +253,26 @@ pub fn cross_validate(
     results.extend(fresh.into_inner().unwrap_or_else(|p| p.into_inner()));
     rank(&mut results);
     Ok(results)
+}
+
+/// Refuses `result` (read from `path`) unless it was made from the data of `fingerprint`
+/// ([`Dataset::fingerprint`]).
+pub fn check_data(result: &CvResult, path: &Path, fingerprint: &str) -> Result<(), PredictorError> {
+    let made_from = &result.settings.data_fingerprint;
+    if made_from == fingerprint {
+        return Ok(());
+    }
+    let made_from = if made_from.is_empty() {
+        "data of unrecorded fingerprint".to_string()
+    } else {
+        format!("data of fingerprint {made_from}")
+    };
+    Err(PredictorError::file(
+        path,
+        format!(
+            "was made from {made_from}, not from this dataset ({fingerprint}); use another --out, or rerun cv on this dataset"
+        ),
+    ))
 }
 
 /// Sorts by mean MAE (ties: by spec string, for a stable order).

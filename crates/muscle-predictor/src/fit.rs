@@ -103,7 +103,8 @@ impl AbsErrorSums {
     }
 }
 
-/// What a checkpoint must match to be resumed: the network spec, rows, fit settings and seed.
+/// What a checkpoint must match to be resumed: the network spec, the data (shape and content), rows,
+/// fit settings and seed.
 fn fingerprint(
     spec: &MlpSpec,
     problem: Problem<'_>,
@@ -113,8 +114,17 @@ fn fingerprint(
 ) -> String {
     // A hash of the row indices: cheap, and any other split or subset changes it.
     let rows = fnv1a(train.iter().chain(validation).map(|&r| r as u64));
+    // Same shape and rows but other values (another dataset of the same size) must not resume.
+    let content = fnv1a(
+        problem
+            .inputs
+            .as_slice()
+            .iter()
+            .chain(problem.targets.as_slice())
+            .map(|v| u64::from(v.to_bits())),
+    );
     format!(
-        "spec {spec:?}; data {}x{} -> {}; rows {} + {} (hash {rows:016x}); lr {} batch {} patience {} dropout {}; seed {seed}",
+        "spec {spec:?}; data {}x{} -> {} (content {content:016x}); rows {} + {} (hash {rows:016x}); lr {} batch {} patience {} dropout {}; seed {seed}",
         problem.inputs.rows(),
         problem.inputs.cols(),
         problem.targets.cols(),
@@ -327,7 +337,10 @@ pub fn fit_reporting(
         samples_trained: 0,
         stopped: false,
     };
-    let fingerprint = fingerprint(spec, problem, (train, validation), config, seed);
+    // Only a checkpointed fit needs it (it hashes the whole data).
+    let fingerprint = checkpoint
+        .map(|_| fingerprint(spec, problem, (train, validation), config, seed))
+        .unwrap_or_default();
     if let Some(path) = checkpoint.filter(|p| p.exists()) {
         (mlp, state) = load_checkpoint(path, &fingerprint, &mut adam)?;
         // The epoch orders are cumulative shuffles: replay them.

@@ -125,6 +125,25 @@ fn early_stopping_restores_the_best_epoch() {
     assert_eq!((trained.len(), reloaded.mlp), (0, whole.mlp));
     let e = run(500, 4, &mut Vec::new()).unwrap_err();
     assert!(e.to_string().contains("another fit"), "{e}");
+    // Same shapes, rows and settings but one target changed: other data, refused (issue 15 part 4).
+    let mut y_other = y.clone();
+    y_other.as_mut_slice()[0] += 0.5;
+    let other = Problem {
+        targets: &y_other,
+        ..problem
+    };
+    let e = fit_reporting(
+        &spec,
+        other,
+        rows,
+        &config,
+        500,
+        3,
+        Some(checkpoint.as_path()),
+        &mut |_| {},
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("another fit"), "{e}");
 }
 
 #[test]
@@ -173,6 +192,22 @@ fn cv_ranks_resumes_and_training_beats_the_mean() {
     assert!(e.to_string().contains("other data or settings"), "{e}");
     let e = cross_validate(&data, &config, &archs, 25, Some(600), &out, |_, _| {}).unwrap_err();
     assert!(e.to_string().contains("other data or settings"), "{e}");
+    // Another dataset of the same size is not silently given the stored results (issue 15 part 4).
+    let other_path = dir.join("other.bin");
+    smooth_data(1500, 2).save(&other_path).unwrap();
+    let other = Dataset::load(&other_path).unwrap();
+    assert_ne!(other.fingerprint(), data.fingerprint());
+    let e = cross_validate(&other, &config, &archs, 25, None, &out, |_, _| {}).unwrap_err();
+    assert!(
+        e.to_string().contains("not from this dataset")
+            && e.to_string().contains(&other.fingerprint()),
+        "{e}"
+    );
+    assert!(
+        ranked
+            .iter()
+            .all(|r| r.settings.data_fingerprint == data.fingerprint())
+    );
 
     // `--rows`: a subset of the training part, never a test row, recorded with the result.
     let split = train_test_split(

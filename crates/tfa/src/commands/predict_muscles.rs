@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use muscle_predictor::collect::{CollectMeta, collect, collection_env_config};
-use muscle_predictor::cv::{cross_validate, ranked_tables, read_results};
+use muscle_predictor::cv::{check_data, cross_validate, ranked_tables, read_results, result_path};
 use muscle_predictor::train::{overall, per_muscle, test_tables, train_final};
 use muscle_predictor::{Arch, Dataset, PredictorConfig};
 
@@ -140,6 +140,29 @@ fn resolve(common: &Common) -> anyhow::Result<PredictorConfig> {
     Ok(config)
 }
 
+/// The `# data_fingerprint = …` line the cv and train folders' `config.toml` start with.
+const FINGERPRINT_LINE: &str = "# data_fingerprint = ";
+
+/// Refuses an `out` folder whose `config.toml` records another dataset's fingerprint, before
+/// anything in it is replaced (its results would otherwise be reused or mixed with new ones).
+fn refuse_other_data(out: &Path, data: &Path, fingerprint: &str) -> anyhow::Result<()> {
+    let config = out.join("config.toml");
+    let Ok(text) = std::fs::read_to_string(&config) else {
+        return Ok(());
+    };
+    match text.lines().find_map(|l| l.strip_prefix(FINGERPRINT_LINE)) {
+        Some(recorded) if recorded.trim() != fingerprint => anyhow::bail!(
+            "{}: the results in {} were made from a dataset of fingerprint {}, but --data {} has {fingerprint}; \
+             use another --out",
+            config.display(),
+            out.display(),
+            recorded.trim(),
+            data.display()
+        ),
+        _ => Ok(()),
+    }
+}
+
 /// Writes `text` to `path` atomically.
 fn write(path: &Path, text: &str) -> anyhow::Result<()> {
     muscle_predictor::write_atomic(path, text.as_bytes())
@@ -210,6 +233,7 @@ fn run_cv(args: CvArgs) -> anyhow::Result<()> {
     }
     config.validate(&args.common.config)?;
     let data = Dataset::load(&args.data)?;
+    let fingerprint = data.fingerprint();
     let (archs, mut max_epochs) = if args.quick {
         (
             config.cv.quick.grid.architectures(),
@@ -226,12 +250,13 @@ fn run_cv(args: CvArgs) -> anyhow::Result<()> {
         args.rows.is_none_or(|r| r > 0),
         "--rows 0: expected a positive number of training rows"
     );
+    refuse_other_data(&args.out, &args.data, &fingerprint)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     write(
         &args.out.join("config.toml"),
         &format!(
-            "# data = {}\n# quick = {}\n# max_epochs = {max_epochs}\n# rows = {}\n{}",
+            "# data = {}\n{FINGERPRINT_LINE}{fingerprint}\n# quick = {}\n# max_epochs = {max_epochs}\n# rows = {}\n{}",
             args.data.display(),
             args.quick,
             args.rows
@@ -290,9 +315,19 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     let config = resolve(&args.common)?;
     config.validate(&args.common.config)?;
     let data = Dataset::load(&args.data)?;
+    let fingerprint = data.fingerprint();
     let arch: Arch = if args.arch == "best" {
         let results = read_results(&args.cv_dir)
             .with_context(|| format!("--arch best reads {}", args.cv_dir.display()))?;
+        // The ranking is only meaningful for the data it was made from.
+        for r in &results {
+            check_data(
+                r,
+                &result_path(&args.cv_dir, &r.architecture()?),
+                &fingerprint,
+            )
+            .with_context(|| format!("--arch best reads {}", args.cv_dir.display()))?;
+        }
         results[0].architecture()?
     } else {
         args.arch
@@ -304,12 +339,13 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
         max_epochs > 0,
         "--max-epochs 0: expected at least one epoch"
     );
+    refuse_other_data(&args.out, &args.data, &fingerprint)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     write(
         &args.out.join("config.toml"),
         &format!(
-            "# data = {}\n# arch = {arch}\n# max_epochs = {max_epochs}\n{}",
+            "# data = {}\n{FINGERPRINT_LINE}{fingerprint}\n# arch = {arch}\n# max_epochs = {max_epochs}\n{}",
             args.data.display(),
             config.to_toml()
         ),

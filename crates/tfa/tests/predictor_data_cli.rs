@@ -1,0 +1,109 @@
+//! Stale or corrupt predictor data is detected (issue 15, part 4): `predict-muscles train` (and `cv`)
+//! rerun in the same `--out` with another dataset of the same size is refused before anything there
+//! is replaced, and a dataset with a flipped byte is refused.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use muscle_predictor::{Dataset, DatasetHeader};
+use nn::Matrix;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tfa(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_tfa"))
+        .current_dir(repo())
+        .args(args)
+        .output()
+        .expect("tfa runs")
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// `n` rows of 2 inputs and one muscle's 3 outputs, from a simple deterministic formula; `shift`
+/// changes every value (another dataset of the same size).
+fn dataset(n: usize, shift: f32) -> Dataset {
+    let x: Vec<f32> = (0..n * 2)
+        .map(|i| (i as f32 * 0.37 + shift).sin())
+        .collect();
+    let y: Vec<f32> = (0..n * 3)
+        .map(|i| (i as f32 * 0.11 + shift).cos())
+        .collect();
+    Dataset {
+        header: DatasetHeader {
+            input_names: vec!["a".into(), "b".into()],
+            output_names: ["force_norm", "length_norm", "velocity_norm"]
+                .iter()
+                .map(|s| format!("m_fiber_{s}"))
+                .collect(),
+            meta: String::new(),
+        },
+        inputs: Matrix::from_vec(n, 2, x).unwrap(),
+        outputs: Matrix::from_vec(n, 3, y).unwrap(),
+    }
+}
+
+#[test]
+fn train_in_the_same_out_with_other_data_is_refused_and_a_flipped_byte_is_found() {
+    let dir = std::env::temp_dir().join(format!("tfa-pm-data-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (a, b) = (dir.join("a.bin"), dir.join("b.bin"));
+    dataset(200, 0.0).save(&a).unwrap();
+    dataset(200, 0.5).save(&b).unwrap();
+    let out = dir.join("final");
+    let train = |data: &Path| {
+        tfa(&[
+            "predict-muscles",
+            "train",
+            "--data",
+            data.to_str().unwrap(),
+            "--arch",
+            "1x8-tanh",
+            "--max-epochs",
+            "2",
+            "--threads",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let o = train(&a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    let fingerprint = Dataset::load(&a).unwrap().fingerprint();
+    assert!(config.contains(&fingerprint), "{config}");
+    let before: Vec<(PathBuf, Vec<u8>)> = ["config.toml", "test_mae.csv", "predictor.bin"]
+        .iter()
+        .map(|f| (out.join(f), std::fs::read(out.join(f)).unwrap()))
+        .collect();
+    let o = train(&b);
+    assert!(!o.status.success(), "reused the results of another dataset");
+    let err = stderr(&o);
+    assert!(
+        err.contains(&fingerprint)
+            && err.contains("another --out")
+            && err.trim().lines().count() == 1,
+        "{err}"
+    );
+    for (path, bytes) in &before {
+        assert_eq!(
+            &std::fs::read(path).unwrap(),
+            bytes,
+            "{} changed",
+            path.display()
+        );
+    }
+    // One flipped byte in the rows (the last value's sign) is found before any work.
+    let mut bytes = std::fs::read(&a).unwrap();
+    *bytes.last_mut().unwrap() ^= 0x80;
+    std::fs::write(&a, &bytes).unwrap();
+    let o = train(&a);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("content checksum"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
