@@ -32,6 +32,7 @@ pub mod predictor;
 pub mod record;
 pub mod reward;
 pub mod rollout;
+pub mod soak;
 pub mod vec_env;
 
 pub use config::{EnvConfig, EpisodeConfig, RewardConfig};

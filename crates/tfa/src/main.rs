@@ -42,6 +42,8 @@ enum Command {
     Experiment(commands::experiment::ExperimentArgs),
     /// Static optimization of a motion: inverse dynamics, then muscle activations per frame (clarabel).
     StaticOpt(commands::static_opt::StaticOptArgs),
+    /// Soak: many random-control episodes; fails on a non-finite value, an error, a panic or memory growth.
+    Soak(commands::soak::SoakArgs),
 }
 
 fn main() {
@@ -59,6 +61,7 @@ fn main() {
         Command::Eval(args) => commands::eval::run(args),
         Command::Experiment(args) => commands::experiment::run(args),
         Command::StaticOpt(args) => commands::static_opt::run(args),
+        Command::Soak(args) => commands::soak::run(args),
     };
     if let Err(error) = result {
         // One line, the whole cause chain: "tfa: <what failed>: <why>".

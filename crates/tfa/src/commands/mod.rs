@@ -10,5 +10,6 @@ pub mod predict_muscles;
 pub mod record;
 pub mod reference;
 pub mod sim;
+pub mod soak;
 pub mod static_opt;
 pub mod train;
