@@ -3,6 +3,7 @@
 
 mod commands;
 mod io;
+mod motion_input;
 mod policy;
 
 use clap::{Parser, Subcommand};

@@ -64,7 +64,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         mujoco::check(xml)?;
     }
     let model = Arc::new(load_model(&args.model)?);
-    let motion = crate::io::read_motion(
+    let motion = crate::motion_input::read_motion(
         &args.motion,
         &model,
         args.allow_missing_coordinates,

@@ -234,6 +234,7 @@ fn run_cv(args: CvArgs) -> anyhow::Result<()> {
     config.validate(&args.common.config)?;
     let data = Dataset::load(&args.data)?;
     let fingerprint = data.fingerprint();
+    refuse_other_data(&args.out, &args.data, &fingerprint)?;
     let (archs, mut max_epochs) = if args.quick {
         (
             config.cv.quick.grid.architectures(),
@@ -250,7 +251,6 @@ fn run_cv(args: CvArgs) -> anyhow::Result<()> {
         args.rows.is_none_or(|r| r > 0),
         "--rows 0: expected a positive number of training rows"
     );
-    refuse_other_data(&args.out, &args.data, &fingerprint)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     write(
@@ -316,6 +316,7 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     config.validate(&args.common.config)?;
     let data = Dataset::load(&args.data)?;
     let fingerprint = data.fingerprint();
+    refuse_other_data(&args.out, &args.data, &fingerprint)?;
     let arch: Arch = if args.arch == "best" {
         let results = read_results(&args.cv_dir)
             .with_context(|| format!("--arch best reads {}", args.cv_dir.display()))?;
@@ -339,7 +340,6 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
         max_epochs > 0,
         "--max-epochs 0: expected at least one epoch"
     );
-    refuse_other_data(&args.out, &args.data, &fingerprint)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     write(

@@ -9,9 +9,8 @@ use anyhow::{Context as _, bail};
 use musculo::sim::{InitialState, Sim, SimConfig, StepStatus};
 use serde::Serialize;
 
-use crate::io::{
-    config_path_for, load_model, missing_unlocked_coordinates, read_motion, write_atomic,
-};
+use crate::io::{config_path_for, load_model, write_atomic};
+use crate::motion_input::{missing_unlocked_coordinates, read_motion};
 
 /// Flags of `tfa sim`.
 #[derive(clap::Args, Debug)]

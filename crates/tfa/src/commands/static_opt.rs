@@ -12,7 +12,8 @@ use anyhow::Context as _;
 use musculo::static_opt::{StaticOptConfig, static_optimization};
 use serde::Serialize;
 
-use crate::io::{config_path_for, load_model, missing_unlocked_coordinates, read_motion};
+use crate::io::{config_path_for, load_model};
+use crate::motion_input::{missing_unlocked_coordinates, read_motion};
 
 /// Flags of `tfa static-opt`.
 #[derive(clap::Args, Debug)]
