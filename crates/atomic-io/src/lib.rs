@@ -97,13 +97,9 @@ impl std::fmt::Display for WriteError {
     }
 }
 
-impl std::error::Error for WriteError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        self.source
-            .as_ref()
-            .map(|e| e as &(dyn std::error::Error + 'static))
-    }
-}
+/// The OS error is part of the message, so it is not also reported as a `source` (a cause chain
+/// would print it twice).
+impl std::error::Error for WriteError {}
 
 /// The whole message, path included (an `io::Error` names no file).
 impl From<WriteError> for std::io::Error {
@@ -427,6 +423,20 @@ mod tests {
             .to_string();
         assert!(err.contains("does not exist"), "{err}");
         assert_eq!(s.entries(), vec!["runs"]);
+    }
+
+    #[test]
+    fn the_os_error_is_reported_once() {
+        let s = Scratch::new("once");
+        let pending = PendingFile::with_contents(&s.0.join("a.csv"), b"x").unwrap();
+        std::fs::create_dir_all(s.0.join("a.csv/inside")).unwrap();
+        let e = pending.commit().unwrap_err();
+        assert!(std::error::Error::source(&e).is_none());
+        let text = e.to_string();
+        assert!(text.contains("cannot replace the file: "), "{text}");
+        let os = e.source.as_ref().unwrap().to_string();
+        assert_eq!(text.matches(&os).count(), 1, "{text}");
+        assert_eq!(s.entries(), vec!["a.csv"]);
     }
 
     #[test]
