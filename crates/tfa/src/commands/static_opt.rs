@@ -9,11 +9,11 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::Context as _;
-use musculo::motion::Motion;
 use musculo::static_opt::{StaticOptConfig, static_optimization};
 use serde::Serialize;
 
-use crate::io::{config_path_for, load_model, write_atomic};
+use crate::io::{config_path_for, load_model};
+use crate::motion_input::{missing_unlocked_coordinates, read_motion};
 
 /// Flags of `tfa static-opt`.
 #[derive(clap::Args, Debug)]
@@ -45,6 +45,10 @@ pub struct StaticOptArgs {
     /// Include the muscles' passive fibre force in the torque balance (OpenSim's SO does not).
     #[arg(long)]
     pub passive: bool,
+    /// Hold the unlocked coordinates the motion has no column for at the model default (each named in
+    /// a warning) instead of refusing the motion.
+    #[arg(long)]
+    pub allow_missing_coordinates: bool,
 }
 
 /// The resolved inputs, written next to the output.
@@ -56,6 +60,8 @@ struct ResolvedConfig {
     out: String,
     id_out: Option<String>,
     frames: usize,
+    /// Unlocked coordinates the motion had no column for, held at the model default.
+    defaulted_coordinates: Vec<String>,
     static_opt: StaticOptConfig,
 }
 
@@ -66,7 +72,13 @@ pub fn run(args: StaticOptArgs) -> anyhow::Result<()> {
         crate::io::refuse_run_file(id_out, "--id-out")?;
     }
     let model = Arc::new(load_model(&args.model)?);
-    let mut motion = Motion::read(&args.motion, &model).context("reading the motion")?;
+    let mut motion = read_motion(
+        &args.motion,
+        &model,
+        args.allow_missing_coordinates,
+        "static-opt",
+    )
+    .context("reading the motion")?;
     motion.hold_locked_coordinates(&model);
     let config = StaticOptConfig {
         exponent: args.exponent,
@@ -79,15 +91,6 @@ pub fn run(args: StaticOptArgs) -> anyhow::Result<()> {
     let result = static_optimization(model.clone(), &motion, &config)
         .with_context(|| format!("static optimization of {}", args.motion.display()))?;
     let elapsed = start.elapsed().as_secs_f64();
-    result
-        .write_csv(&args.out)
-        .context("writing the static-optimization table")?;
-    if let Some(id_out) = &args.id_out {
-        result
-            .inverse_dynamics
-            .write_csv(&model, id_out)
-            .with_context(|| format!("writing {}", id_out.display()))?;
-    }
     let resolved = ResolvedConfig {
         command: "static-opt",
         model: args.model.display().to_string(),
@@ -95,10 +98,17 @@ pub fn run(args: StaticOptArgs) -> anyhow::Result<()> {
         out: args.out.display().to_string(),
         id_out: args.id_out.as_ref().map(|p| p.display().to_string()),
         frames: result.n_frames(),
+        defaulted_coordinates: missing_unlocked_coordinates(&model, &motion),
         static_opt: config,
     };
     let toml = toml::to_string(&resolved).context("serialising the resolved config")?;
-    write_atomic(&config_path_for(&args.out), &toml)?;
+    // All or nothing: a table beside another run's inverse dynamics (or config) would mislead.
+    let mut outputs = vec![(args.out.clone(), result.csv_text())];
+    if let Some(id_out) = &args.id_out {
+        outputs.push((id_out.clone(), result.inverse_dynamics.csv_text(&model)));
+    }
+    outputs.push((config_path_for(&args.out), toml));
+    atomic_io::write_all_atomic(&outputs).context("writing the static-optimization outputs")?;
     let solved = result.status.iter().filter(|s| s.is_solved()).count();
     let mut unsolved: Vec<String> = Vec::new();
     for (f, s) in result.status.iter().enumerate() {
