@@ -66,7 +66,7 @@ pub use muscle_phases::{BoxStats, MusclePhaseForces, muscle_forces_by_phase};
 pub use quality::{
     ContactSeries, GaitQuality, QualityMeasure, QualityRow, QualitySettings, SideQuality,
     SlipSummary, gait_quality, quality_csv, quality_episodes_csv, quality_episodes_markdown,
-    quality_markdown, quality_rows, slip_summary,
+    quality_markdown, quality_rows, loaded_slip, slip_summary,
 };
 pub use record::{
     EpisodeRecord, Joint, LegAngles, LegPoints, ProsthesisTorques, SagittalPoint, Side,

@@ -3,7 +3,28 @@
 //! One source of truth: the thesis defaults live only in `configs/env.toml`, which
 //! [`EnvConfig::thesis`] embeds at compile time. A config file must give every field (so what ran is
 //! always fully written down); only `[sim]` may be left out, taking `musculo::sim::SimConfig`'s
-//! defaults.
+//! defaults, and the levers below, which are off when absent.
+//!
+//! # Walking levers (issue 13 part 3; off by default, so the thesis configuration is unchanged)
+//!
+//! From DeepMimic (Peng, Abbeel, Levine, van de Panne 2018, "DeepMimic: Example-guided deep
+//! reinforcement learning of physics-based character skills", ACM TOG 37(4):143,
+//! doi:10.1145/3197517.3201311), §5 and §6:
+//! - **reference-state initialisation** — [`EpisodeConfig::random_start`]: the episode starts at a
+//!   uniformly drawn reference frame, coordinates *and* speeds from that frame, and the imitation
+//!   targets (and the phase) run on from it, so the policy meets every phase of the gait early in
+//!   training instead of only the first steps after frame 0;
+//! - **early termination** — [`EpisodeConfig::max_pose_error`], [`EpisodeConfig::max_pelvis_height_error`],
+//!   [`EpisodeConfig::max_pelvis_tilt_error`]: the episode is *terminated* (no bootstrapping) once the
+//!   pose strays from the reference, so the value of a state the policy cannot recover from is not
+//!   learned from a long tail of low imitation reward (DeepMimic ends on a fall; a pose bound also ends
+//!   the skating/hopping states that never fall);
+//! - **phase input** — [`EnvConfig::phase_input`]: sin/cos of the reference's gait-cycle phase appended
+//!   to the observation ([`crate::phase`]), so the policy knows which target comes next;
+//!
+//! and a reward term against foot slip — [`RewardConfig::slip_weight`] (not in DeepMimic, whose
+//! characters imitate contact-consistent motion capture; here the thesis data itself slides, see
+//! `docs/walking.md`).
 
 use std::path::{Path, PathBuf};
 
@@ -26,6 +47,10 @@ pub struct EnvConfig {
     pub imitation: PathBuf,
     /// Observation layout.
     pub obs: ObsLayout,
+    /// Append sin and cos of the reference's gait-cycle phase (2 values, after everything else;
+    /// [`crate::phase`]). Absent = `false` (thesis).
+    #[serde(default)]
+    pub phase_input: bool,
     /// Episode start and end.
     pub episode: EpisodeConfig,
     /// Reward weights (thesis Eq. 3.4–3.8).
@@ -56,10 +81,30 @@ pub struct EpisodeConfig {
     /// Standard deviation (rad/s) of the noise added to those coordinates' speeds.
     #[serde(default)]
     pub start_noise_speed: f64,
+    /// Early termination (DeepMimic §6): the episode is terminated when the RMS over the unlocked,
+    /// rotational, non-pelvis coordinates of (model − reference frame of the step) exceeds this,
+    /// rad. Absent = off (thesis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_pose_error: Option<f64>,
+    /// Early termination: |`pelvis_ty` − reference| above this, m. Absent = off (thesis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_pelvis_height_error: Option<f64>,
+    /// Early termination: |`pelvis_tilt` − reference| above this, rad. Absent = off (thesis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_pelvis_tilt_error: Option<f64>,
+}
+
+impl EpisodeConfig {
+    /// Whether any early-termination bound is set.
+    pub fn pose_termination(&self) -> bool {
+        self.max_pose_error.is_some()
+            || self.max_pelvis_height_error.is_some()
+            || self.max_pelvis_tilt_error.is_some()
+    }
 }
 
 /// Reward weights: r = goal_weight·r_goal + imitation_weight·(position_weight·r_position +
-/// velocity_weight·r_velocity) − effort_weight·Σu².
+/// velocity_weight·r_velocity) − effort_weight·Σu² − slip_weight·slip.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RewardConfig {
@@ -73,6 +118,14 @@ pub struct RewardConfig {
     pub velocity_weight: f64,
     /// Effort weight w of p_t = w·Σu² (dimensionless). 0.001 (see `configs/env.toml`).
     pub effort_weight: f64,
+    /// Weight of the foot-slip penalty, per m/s: p_slip = slip_weight · mean over the loaded contact
+    /// spheres of their material-point slip speed ([`crate::reward`]). Absent = 0 (thesis).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub slip_weight: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl EnvConfig {
@@ -114,6 +167,7 @@ impl EnvConfig {
             ("reward.position_weight", r.position_weight),
             ("reward.velocity_weight", r.velocity_weight),
             ("reward.effort_weight", r.effort_weight),
+            ("reward.slip_weight", r.slip_weight),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(format!("{name} = {v} (expected a finite number ≥ 0)")));
@@ -132,6 +186,25 @@ impl EnvConfig {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(format!(
                     "{name} = {v} (expected a standard deviation ≥ 0)"
+                )));
+            }
+        }
+        for (name, v) in [
+            ("episode.max_pose_error", self.episode.max_pose_error),
+            (
+                "episode.max_pelvis_height_error",
+                self.episode.max_pelvis_height_error,
+            ),
+            (
+                "episode.max_pelvis_tilt_error",
+                self.episode.max_pelvis_tilt_error,
+            ),
+        ] {
+            if let Some(v) = v
+                && !(v.is_finite() && v > 0.0)
+            {
+                return Err(bad(format!(
+                    "{name} = {v} (expected a finite bound > 0, or leave it out to switch it off)"
                 )));
             }
         }
@@ -168,6 +241,45 @@ mod tests {
         assert_eq!(c.episode.min_pelvis_height, 0.6);
         assert_eq!(c.episode.max_episode_steps, 1050);
         assert_eq!(c.sim, SimConfig::default());
+        // Every walking lever is off in the thesis configuration.
+        assert!(!c.phase_input);
+        assert!(!c.episode.random_start);
+        assert!(!c.episode.pose_termination());
+        assert_eq!(c.reward.slip_weight, 0.0);
+    }
+
+    #[test]
+    fn levers_parse_round_trip_and_are_checked() {
+        let text = THESIS_TOML
+            .replace("obs = \"complete\"", "obs = \"complete\"\nphase_input = true")
+            .replace(
+                "start_noise_speed = 0.0",
+                "start_noise_speed = 0.0\nmax_pose_error = 0.5\nmax_pelvis_height_error = 0.1",
+            )
+            .replace("effort_weight = 0.001", "effort_weight = 0.001\nslip_weight = 0.2");
+        let c = parse(&text, Path::new("w.toml")).unwrap();
+        assert!(c.phase_input);
+        assert_eq!(c.episode.max_pose_error, Some(0.5));
+        assert_eq!(c.episode.max_pelvis_height_error, Some(0.1));
+        assert_eq!(c.episode.max_pelvis_tilt_error, None);
+        assert!(c.episode.pose_termination());
+        assert_eq!(c.reward.slip_weight, 0.2);
+        let back: EnvConfig = toml::from_str(&c.to_toml()).unwrap();
+        assert_eq!(back, c);
+        let e = parse(
+            &text.replace("max_pose_error = 0.5", "max_pose_error = 0.0"),
+            Path::new("w.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("episode.max_pose_error = 0"), "{e}");
+        let e = parse(
+            &text.replace("slip_weight = 0.2", "slip_weight = -0.2"),
+            Path::new("w.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("reward.slip_weight = -0.2"), "{e}");
     }
 
     #[test]

@@ -4,11 +4,14 @@
 //!
 //! 1. Check and apply the 17 controls (f32 → f64; the simulator clamps them to their ranges).
 //! 2. `Sim::step` (10 ms).
-//! 3. Observation of the new state ([`crate::observation`]).
+//! 3. Observation of the new state ([`crate::observation`]), with `phase_input` followed by the
+//!    reference's gait phase at the state's imitation frame ([`crate::phase`]).
 //! 4. Reward terms against the imitation frame of this step ([`crate::reward`]).
-//! 5. Status: **terminated** if the state is non-finite or the pelvis height is below
-//!    `min_pelvis_height`; else **truncated** when the step limit (`max_episode_steps`, or the last
-//!    imitation frame) is reached; else running. Termination wins when both hold.
+//! 5. Status: **terminated** if the state is non-finite, the pelvis height is below
+//!    `min_pelvis_height`, or (early termination, when configured) the pose strays from the imitation
+//!    frame of the step ([`TerminationReason::PoseError`]); else **truncated** when the step limit
+//!    (`max_episode_steps`, or the last imitation frame) is reached; else running. Termination wins
+//!    when both hold.
 //!
 //! A non-finite state — or one whose observation overflows f32, i.e. has diverged — gives reward 0 (all
 //! terms 0) and an observation with those entries set to 0; the episode is terminated
@@ -27,8 +30,11 @@ use crate::config::EnvConfig;
 use crate::error::EnvError;
 use crate::imitation::Imitation;
 use crate::observation::{MuscleUnits, N_COMPLETE, N_REDUCED, ObsLayout, ObsPlan};
+use crate::phase::{GaitPhase, N_PHASE, PHASE_NAMES};
 use crate::predictor::MusclePredictor;
-use crate::reward::{RewardInput, RewardTerms, reward_terms};
+use crate::reward::{
+    RewardInput, RewardTerms, mean_loaded_slip, reward_terms, slip_load_threshold,
+};
 
 /// Loads a model: an `.osim` file, or the stem of `<stem>.urdf` + `<stem>.toml`.
 pub fn load_model(path: &Path) -> Result<Model, EnvError> {
@@ -52,6 +58,17 @@ pub enum TerminationReason {
     },
     /// The simulated state became non-finite, or an observed value left the f32 range (diverged).
     NonFinite,
+    /// Early termination: the pose strayed beyond a configured bound from the imitation frame of the
+    /// step (`episode.max_pose_error`, `max_pelvis_height_error`, `max_pelvis_tilt_error`). All three
+    /// deviations are reported, whichever bound was exceeded.
+    PoseError {
+        /// RMS over the unlocked rotational non-pelvis coordinates of model − reference (rad).
+        joint_rms: f64,
+        /// |`pelvis_ty` − reference| (m).
+        pelvis_height_error: f64,
+        /// |`pelvis_tilt` − reference| (rad).
+        pelvis_tilt_error: f64,
+    },
 }
 
 /// The status of an environment after a step.
@@ -71,7 +88,8 @@ impl EpisodeStatus {
         !matches!(self, EpisodeStatus::Running)
     }
 
-    /// A short label (`running`, `terminated:pelvis_too_low`, `terminated:non_finite`, `truncated`).
+    /// A short label (`running`, `terminated:pelvis_too_low`, `terminated:non_finite`,
+    /// `terminated:pose_error`, `truncated`).
     pub fn label(self) -> &'static str {
         match self {
             EpisodeStatus::Running => "running",
@@ -79,6 +97,9 @@ impl EpisodeStatus {
                 "terminated:pelvis_too_low"
             }
             EpisodeStatus::Terminated(TerminationReason::NonFinite) => "terminated:non_finite",
+            EpisodeStatus::Terminated(TerminationReason::PoseError { .. }) => {
+                "terminated:pose_error"
+            }
             EpisodeStatus::Truncated => "truncated",
         }
     }
@@ -132,6 +153,12 @@ pub struct EnvSpec {
     obs_plan: ObsPlan,
     predictor: Option<Arc<dyn MusclePredictor>>,
     control_ranges: Vec<(f64, f64)>,
+    /// The reference's gait phase per frame (`phase_input`).
+    phase: Option<GaitPhase>,
+    /// Coordinates of the pose RMS (unlocked, rotational, not of the pelvis joint).
+    pose_coordinates: Vec<usize>,
+    /// Model index of `pelvis_tilt`.
+    pelvis_tilt: usize,
 }
 
 impl std::fmt::Debug for EnvSpec {
@@ -169,6 +196,36 @@ impl EnvSpec {
         let imitation = Imitation::new(motion, &model, motion_file, config.sim.control_dt)?;
         let plan = Sim::new(model.clone(), config.sim)?.plan().clone();
         let obs_plan = ObsPlan::new(&model, &plan.feet)?;
+        let phase = if config.phase_input {
+            Some(GaitPhase::of_imitation(&imitation, &plan, motion_file)?)
+        } else {
+            None
+        };
+        let pose_coordinates = pose_coordinates(&model);
+        let pelvis_tilt =
+            model
+                .coordinate_index("pelvis_tilt")
+                .ok_or_else(|| EnvError::MissingModelPart {
+                    model: model.name.clone(),
+                    kind: "coordinate",
+                    name: "pelvis_tilt".into(),
+                })?;
+        if config.episode.pose_termination() {
+            let motion = imitation.motion();
+            if let Some(&c) = pose_coordinates
+                .iter()
+                .chain([&pelvis_tilt])
+                .find(|&&c| motion.defaulted.contains(&model.coordinates[c].name))
+            {
+                return Err(EnvError::Imitation {
+                    file: motion_file.to_path_buf(),
+                    problem: format!(
+                        "no column `{}` (the early-termination pose bounds compare it)",
+                        model.coordinates[c].name
+                    ),
+                });
+            }
+        }
         let control_ranges = model
             .muscles
             .iter()
@@ -187,6 +244,9 @@ impl EnvSpec {
             obs_plan,
             predictor,
             control_ranges,
+            phase,
+            pose_coordinates,
+            pelvis_tilt,
         }))
     }
 
@@ -230,9 +290,55 @@ impl EnvSpec {
         &self.obs_plan
     }
 
-    /// Observation length.
+    /// Observation length: the layout's, plus [`N_PHASE`] with `phase_input`.
     pub fn obs_len(&self) -> usize {
-        self.config.obs.len()
+        self.config.obs.len() + if self.phase.is_some() { N_PHASE } else { 0 }
+    }
+
+    /// `(name, unit)` of every observation index: the layout's ([`ObsLayout::names`]), then the phase
+    /// values with `phase_input`.
+    pub fn obs_names(&self) -> Vec<(String, &'static str)> {
+        let mut names = self.config.obs.names();
+        if self.phase.is_some() {
+            names.extend(PHASE_NAMES.iter().map(|&(n, u)| (n.to_string(), u)));
+        }
+        names
+    }
+
+    /// The observation as the environment describes it, for messages: `complete observation` or
+    /// `complete observation + gait phase`.
+    pub fn obs_description(&self) -> String {
+        match self.phase {
+            Some(_) => format!("{} observation + gait phase", self.config.obs),
+            None => format!("{} observation", self.config.obs),
+        }
+    }
+
+    /// The reference's gait phase (with `phase_input`).
+    pub fn phase(&self) -> Option<&GaitPhase> {
+        self.phase.as_ref()
+    }
+
+    /// The pose deviation of coordinates `q` from imitation `frame`: (RMS over the unlocked rotational
+    /// non-pelvis coordinates, rad; |pelvis height error|, m; |pelvis tilt error|, rad). `origin` does
+    /// not enter: only heights and angles are compared.
+    pub fn pose_error(&self, q: &[f64], frame: usize) -> (f64, f64, f64) {
+        let reference = self.imitation.coordinates(frame);
+        let n = self.pose_coordinates.len().max(1) as f64;
+        let joint_rms = (self
+            .pose_coordinates
+            .iter()
+            .map(|&c| (q[c] - reference[c]).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt();
+        let ty = self.imitation.pelvis_indices()[1];
+        let tilt = self.pelvis_tilt;
+        (
+            joint_rms,
+            (q[ty] - reference[ty]).abs(),
+            (q[tilt] - reference[tilt]).abs(),
+        )
     }
 
     /// Action length (17: the simulator's controls).
@@ -266,6 +372,20 @@ impl EnvSpec {
     }
 }
 
+/// The coordinates of the pose RMS: unlocked, rotational, not of the pelvis (ground) joint — the same
+/// set the start noise perturbs.
+fn pose_coordinates(model: &Model) -> Vec<usize> {
+    model
+        .coordinates
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| {
+            !c.locked && c.motion_type == musculo::model::MotionType::Rotational && c.joint != 0
+        })
+        .map(|(i, _)| i)
+        .collect()
+}
+
 /// Adds the configured start noise (see [`crate::EpisodeConfig::start_noise_angle`]) to every unlocked,
 /// rotational, non-pelvis coordinate and its speed.
 fn perturb(spec: &EnvSpec, rng: &mut StdRng, init: &mut musculo::sim::InitialState) {
@@ -289,6 +409,24 @@ fn standard_normal(rng: &mut StdRng) -> f64 {
     let u1: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
     let u2: f64 = rng.random_range(0.0..1.0);
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// The early-termination reason when a configured pose bound is exceeded at imitation `frame`.
+fn pose_strayed(spec: &EnvSpec, q: &[f64], frame: usize) -> Option<TerminationReason> {
+    let episode = &spec.config.episode;
+    if !episode.pose_termination() {
+        return None;
+    }
+    let (joint_rms, pelvis_height_error, pelvis_tilt_error) = spec.pose_error(q, frame);
+    let beyond = |value: f64, bound: Option<f64>| bound.is_some_and(|b| value > b);
+    (beyond(joint_rms, episode.max_pose_error)
+        || beyond(pelvis_height_error, episode.max_pelvis_height_error)
+        || beyond(pelvis_tilt_error, episode.max_pelvis_tilt_error))
+    .then_some(TerminationReason::PoseError {
+        joint_rms,
+        pelvis_height_error,
+        pelvis_tilt_error,
+    })
 }
 
 /// The state of a [`GaitEnv`] (serialisable; see [`GaitEnv::snapshot`]).
@@ -482,9 +620,12 @@ impl GaitEnv {
             )
         } else {
             let terms = self.reward(frame);
-            let height = self.sim.data().q[spec.imitation.pelvis_indices()[1]];
+            let q = &self.sim.data().q;
+            let height = q[spec.imitation.pelvis_indices()[1]];
             let status = if height < spec.config.episode.min_pelvis_height {
                 EpisodeStatus::Terminated(TerminationReason::PelvisTooLow { height })
+            } else if let Some(reason) = pose_strayed(&spec, q, frame) {
+                EpisodeStatus::Terminated(reason)
             } else if self.steps >= self.limit {
                 EpisodeStatus::Truncated
             } else {
@@ -526,6 +667,17 @@ impl GaitEnv {
         let tracked = imitation.tracked_indices();
         let (target_positions, target_speeds) = imitation.tracked_targets(frame);
         let pelvis = imitation.pelvis_indices().map(|c| data.q[c]);
+        // Only with a slip weight: the thesis reward then reads nothing more of the state.
+        let slip_speed = if spec.config.reward.slip_weight > 0.0 {
+            mean_loaded_slip(
+                data.sphere_contacts
+                    .iter()
+                    .map(|c| (c.slip_speed, c.normal_force)),
+                slip_load_threshold(),
+            )
+        } else {
+            0.0
+        };
         reward_terms(
             &spec.config.reward,
             &RewardInput {
@@ -536,6 +688,7 @@ impl GaitEnv {
                 speeds: &tracked.map(|c| data.qdot[c]),
                 target_speeds: &target_speeds,
                 controls: &self.applied,
+                slip_speed,
             },
         )
     }
@@ -545,12 +698,18 @@ impl GaitEnv {
         let spec = &self.spec;
         let data = self.sim.data();
         let plan = &spec.obs_plan;
+        let frame = self.start + self.steps;
+        let layout_len = spec.config.obs.len();
+        if let Some(phase) = &spec.phase {
+            phase.write(frame, &mut self.obs[layout_len..]);
+        }
+        let obs = &mut self.obs[..layout_len];
         match spec.config.obs {
-            ObsLayout::Complete => plan.write_complete(data, &mut self.obs),
-            ObsLayout::Reduced => plan.write_reduced(data, &mut self.obs),
+            ObsLayout::Complete => plan.write_complete(data, obs),
+            ObsLayout::Reduced => plan.write_reduced(data, obs),
             ObsLayout::Augmented => {
-                let representable = plan.write_reduced(data, &mut self.obs);
-                let (reduced, muscles) = self.obs.split_at_mut(N_REDUCED);
+                let representable = plan.write_reduced(data, obs);
+                let (reduced, muscles) = obs.split_at_mut(N_REDUCED);
                 if let Some(p) = &spec.predictor {
                     p.predict(reduced, muscles);
                 }

@@ -2,7 +2,9 @@
 //! (`complete` 91 / `reduced` 46 / `augmented` 46 + 45 predicted), the imitation reward (thesis
 //! Eq. 3.4–3.8), episodes that reset to the imitation data and end by termination (fall, non-finite
 //! state) or truncation (time limit), a parallel [`VecEnv`], and recording to MCAP (Foxglove) and
-//! OpenSim `.mot`.
+//! OpenSim `.mot`. The walking levers (reference-state initialisation, early termination on the
+//! pose, a gait-phase input, a foot-slip penalty; [`config`]) are options, off in the thesis
+//! configuration.
 //!
 //! gait-env knows nothing of PPO: observations are flat `f32` buffers, actions `&[f32]` (the 17
 //! simulator controls), and [`Policy`] / [`MusclePredictor`] are the interfaces other crates implement.
@@ -27,6 +29,7 @@ pub mod env;
 pub mod error;
 pub mod imitation;
 pub mod observation;
+pub mod phase;
 pub mod policy;
 pub mod predictor;
 pub mod record;
@@ -45,6 +48,7 @@ pub use observation::{
     MuscleUnits, N_COMPLETE, N_MUSCLE_VALUES, N_REDUCED, OBS_MUSCLES, ObsLayout, ObsPlan,
     muscle_names, obs_names,
 };
+pub use phase::{GaitPhase, N_PHASE, PHASE_NAMES};
 pub use policy::{Policy, RandomPolicy, ZeroPolicy};
 pub use predictor::MusclePredictor;
 pub use reward::{IMITATION_COORDINATES, RewardInput, RewardTerms, reward_terms};

@@ -1,12 +1,13 @@
 //! The thesis reward (Eq. 3.4–3.8), as pure functions of plain numbers.
 //!
 //! ```text
-//! r_t         = w_goal·r_goal + w_imitation·r_imitation − p_t                       (3.4)
+//! r_t         = w_goal·r_goal + w_imitation·r_imitation − p_t − p_slip              (3.4, + p_slip)
 //! r_goal      = exp(−(p_x + p_y + p_z)),  p_axis = (pelvis_axis − pelvis_axis,imitation(t))²   (3.5)
 //! r_imitation = w_position·r_position + w_velocity·r_velocity                        (3.6)
 //! r_position  = exp(−Σ_j (q_j − q_j,imitation(t))²)                                  (3.7)
 //! r_velocity  = exp(−Σ_j (q̇_j − q̇_j,imitation(t))²)                                 (3.7)
 //! p_t         = w_effort·Σ_k u_k²                                                     (3.8)
+//! p_slip      = w_slip·(1/|L|)·Σ_{s∈L} |v_s|    (0 when L is empty; w_slip = 0 in the thesis)
 //! ```
 //!
 //! - The pelvis "coordinate" of r_goal is (`pelvis_tx`, `pelvis_ty`, `pelvis_tz`) in m, compared with
@@ -18,6 +19,13 @@
 //!   [0.01, 1], actuator controls in [−1, 1]), so an out-of-range policy output is not penalised beyond
 //!   the control it produces. The effort weight is a choice (the thesis gives only the form); see
 //!   `configs/env.toml`.
+//! - p_slip (a walking lever, not the thesis's): L is the set of loaded contact spheres of the step and
+//!   v_s the horizontal speed of the foot's material point at sphere s's contact point, both as the
+//!   gait-quality foot-slip measure defines them ([`gait_analysis::quality::slip::loaded_slip`]: loaded
+//!   = normal force above the heel-strike threshold, 20 N), so the penalty and the measure reported by
+//!   `tfa eval` are the same quantity. The mean (not the sum) keeps the penalty per m/s whether a foot
+//!   stands on one sphere or three; a planted foot costs ≈ 0, a foot dragged at 1.6 m/s costs
+//!   1.6·w_slip per step.
 //! - Weights are [`RewardConfig`] (thesis values in `configs/env.toml`).
 
 use crate::config::RewardConfig;
@@ -47,7 +55,9 @@ pub struct RewardTerms {
     pub imitation: f64,
     /// Effort penalty p_t = w_effort·Σu² (≥ 0; subtracted).
     pub effort: f64,
-    /// r_t = w_goal·r_goal + w_imitation·r_imitation − p_t.
+    /// Foot-slip penalty p_slip = w_slip·mean loaded-sphere slip speed (≥ 0; subtracted).
+    pub slip: f64,
+    /// r_t = w_goal·r_goal + w_imitation·r_imitation − p_t − p_slip.
     pub total: f64,
 }
 
@@ -68,6 +78,25 @@ pub struct RewardInput<'a> {
     pub target_speeds: &'a [f64],
     /// Applied controls (17).
     pub controls: &'a [f64],
+    /// Mean slip speed of the loaded contact spheres, m/s ([`mean_loaded_slip`]; 0 when none is
+    /// loaded).
+    pub slip_speed: f64,
+}
+
+/// Normal force (N) above which a contact sphere is loaded, for the slip penalty: the gait-quality
+/// measure's default (`gait_analysis::QualitySettings::sphere_load_n`, the heel-strike threshold).
+pub fn slip_load_threshold() -> f64 {
+    gait_analysis::ContactThresholds::default().on_n
+}
+
+/// Mean slip speed (m/s) over the loaded spheres of `(slip speed, normal force)` pairs, loaded and
+/// slip as [`gait_analysis::quality::slip::loaded_slip`] defines them; 0 when none is loaded.
+pub fn mean_loaded_slip(contacts: impl IntoIterator<Item = (f64, f64)>, load_threshold: f64) -> f64 {
+    let (sum, n) = contacts
+        .into_iter()
+        .filter_map(|(v, f)| gait_analysis::loaded_slip(v, f, load_threshold))
+        .fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    if n == 0 { 0.0 } else { sum / n as f64 }
 }
 
 /// Σ (a − b)² over paired entries.
@@ -82,13 +111,15 @@ pub fn reward_terms(weights: &RewardConfig, input: &RewardInput<'_>) -> RewardTe
     let velocity = (-squared_error(input.speeds, input.target_speeds)).exp();
     let imitation = weights.position_weight * position + weights.velocity_weight * velocity;
     let effort = weights.effort_weight * input.controls.iter().map(|u| u * u).sum::<f64>();
-    let total = weights.goal_weight * goal + weights.imitation_weight * imitation - effort;
+    let slip = weights.slip_weight * input.slip_speed;
+    let total = weights.goal_weight * goal + weights.imitation_weight * imitation - effort - slip;
     RewardTerms {
         goal,
         position,
         velocity,
         imitation,
         effort,
+        slip,
         total,
     }
 }

@@ -66,6 +66,8 @@ pub struct RewardTermStats {
     pub imitation: RunningStats,
     /// Effort penalty p_t.
     pub effort: RunningStats,
+    /// Foot-slip penalty p_slip.
+    pub slip: RunningStats,
     /// r_t.
     pub total: RunningStats,
 }
@@ -78,17 +80,19 @@ impl RewardTermStats {
         self.velocity.push(t.velocity);
         self.imitation.push(t.imitation);
         self.effort.push(t.effort);
+        self.slip.push(t.slip);
         self.total.push(t.total);
     }
 
     /// `(name, stats)` of each term, for printing.
-    pub fn named(&self) -> [(&'static str, &RunningStats); 6] {
+    pub fn named(&self) -> [(&'static str, &RunningStats); 7] {
         [
             ("goal", &self.goal),
             ("position", &self.position),
             ("velocity", &self.velocity),
             ("imitation", &self.imitation),
             ("effort", &self.effort),
+            ("slip", &self.slip),
             ("total", &self.total),
         ]
     }

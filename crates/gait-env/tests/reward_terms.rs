@@ -35,6 +35,7 @@ fn every_term_matches_hand_computation() {
             speeds: &speeds,
             target_speeds: &target_speeds,
             controls: &controls,
+            slip_speed: 0.0,
         },
     );
     let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
@@ -71,6 +72,7 @@ fn perfect_imitation_without_effort_gives_one() {
             speeds: &z,
             target_speeds: &z,
             controls: &[0.0; 17],
+            slip_speed: 0.0,
         },
     );
     // 0.1·1 + 0.9·(0.9·1 + 0.1·1) − 0 = 1.
@@ -79,4 +81,42 @@ fn perfect_imitation_without_effort_gives_one() {
         (1.0, 1.0, 1.0, 0.0)
     );
     assert!((t.total - 1.0).abs() < 1e-15);
+}
+
+/// The slip penalty: w_slip · mean loaded-sphere slip speed, subtracted from r_t; absent (thesis) it is 0
+/// whatever the slip.
+#[test]
+fn slip_penalty_is_weighted_mean_of_loaded_spheres() {
+    // Spheres (slip m/s, normal N): a sliding loaded heel 1.2 m/s at 300 N, a loaded toe 0.4 m/s at
+    // 25 N, a swinging toe 3.0 m/s at 5 N (below the 20-N load threshold, ignored).
+    // Mean of the loaded = (1.2 + 0.4)/2 = 0.8 m/s.
+    let contacts = [(1.2, 300.0), (0.4, 25.0), (3.0, 5.0)];
+    let threshold = gait_env::reward::slip_load_threshold();
+    assert_eq!(threshold, 20.0);
+    let slip = gait_env::reward::mean_loaded_slip(contacts, threshold);
+    assert!((slip - 0.8).abs() < 1e-15, "{slip}");
+    assert_eq!(
+        gait_env::reward::mean_loaded_slip([(2.0, 0.0), (1.0, 19.0)], threshold),
+        0.0
+    );
+    let z = [0.0; 8];
+    let input = |slip_speed| RewardInput {
+        pelvis: [2.0, 0.93, -0.1],
+        pelvis_target: [2.0, 0.93, -0.1],
+        positions: &z,
+        target_positions: &z,
+        speeds: &z,
+        target_speeds: &z,
+        controls: &[0.0; 17],
+        slip_speed,
+    };
+    let thesis = reward_terms(&weights(), &input(slip));
+    assert_eq!(thesis.slip, 0.0);
+    assert!((thesis.total - 1.0).abs() < 1e-15);
+    let mut w = weights();
+    w.slip_weight = 0.25;
+    let t = reward_terms(&w, &input(slip));
+    // p_slip = 0.25 · 0.8 = 0.2; r = 1 − 0.2.
+    assert!((t.slip - 0.2).abs() < 1e-15, "{}", t.slip);
+    assert!((t.total - 0.8).abs() < 1e-15, "{}", t.total);
 }

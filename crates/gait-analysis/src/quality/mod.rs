@@ -37,7 +37,7 @@ pub mod table;
 pub mod travel;
 
 pub use ranges::{percentile, percentile_span};
-pub use slip::{ContactSeries, SlipSummary, slip_summary};
+pub use slip::{ContactSeries, SlipSummary, loaded_slip, slip_summary};
 pub use steps::{StepStats, loaded_time};
 pub use table::{
     QualityMeasure, QualityRow, REFERENCE_SLIP_NOTE, quality_csv, quality_episodes_csv,

@@ -39,6 +39,13 @@ pub struct SlipSummary {
     pub loaded_samples: usize,
 }
 
+/// The slip one contact sample contributes: its slip speed |v| (m/s) when the sphere is loaded (normal
+/// force above `load_threshold`, N), else `None`. The single definition of a loaded sample, shared by
+/// [`slip_summary`] and the environment's slip penalty (`gait_env::reward`).
+pub fn loaded_slip(slip_speed: f64, normal_force: f64, load_threshold: f64) -> Option<f64> {
+    (normal_force > load_threshold).then_some(slip_speed.abs())
+}
+
 /// Slip of the loaded samples of `series` (all of them, or only `side`'s when given): a sample is
 /// loaded when its normal force exceeds `load_threshold` (N). `None` when no sample is loaded.
 /// Errors name the sphere whose series lengths differ or hold a non-finite value.
@@ -70,9 +77,7 @@ pub fn slip_summary(
                     format!("expected finite slip speed and normal force, found {v} and {f}"),
                 ));
             }
-            if f > load_threshold {
-                speeds.push(v.abs());
-            }
+            speeds.extend(loaded_slip(v, f, load_threshold));
         }
     }
     if speeds.is_empty() {
