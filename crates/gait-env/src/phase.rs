@@ -12,8 +12,9 @@
 //! `tfa eval` uses for the reference (Zeni et al. 2008, doi:10.1016/j.gaitpost.2007.07.007:
 //! maxima of heel x − pelvis x; [`gait_analysis::detect_events_kinematic`]) on the `r_heel` sphere
 //! centre and the mean of the right toe spheres, computed from the data's coordinates with the
-//! model's kinematics. Before the first and after the last heel strike the phase runs on at the
-//! rate of the nearest stride, modulo 1.
+//! model's kinematics. A stride at an end of the data shorter than 3/4 of the median is a ripple cut
+//! short by the data's end, not a stride, and is dropped. Before the first and after the last heel
+//! strike the phase runs on at the rate of the nearest stride, modulo 1.
 //!
 //! The observation gets (sin 2πφ, cos 2πφ) of the state's imitation frame — two values appended after
 //! every other value of the layout, so the reduced 46 that a muscle predictor reads keep their places
@@ -139,11 +140,12 @@ impl GaitPhase {
         let stances =
             detect_events_kinematic(&motion.time, &heel_x, &toe_x, &KinematicEvents::default())
                 .map_err(|e| bad(e.to_string()))?;
-        let strikes: Vec<f64> = stances
+        let mut strikes: Vec<f64> = stances
             .iter()
             .filter(|s| s.heel_strike_observed)
             .map(|s| s.heel_strike_s)
             .collect();
+        drop_end_ripples(&mut strikes);
         GaitPhase::from_heel_strikes(&motion.time, &strikes).map_err(bad)
     }
 
@@ -165,6 +167,29 @@ impl GaitPhase {
     }
 }
 
+/// A stride at either end of the data shorter than this share of the median stride is a ripple of
+/// heel x − pelvis x, not a heel strike: inside the data a larger maximum within the detector's
+/// minimum stride suppresses it, at the ends the data cuts that maximum off.
+const END_STRIDE_MIN_SHARE: f64 = 0.75;
+
+/// Removes first and last strikes that make an end stride shorter than [`END_STRIDE_MIN_SHARE`] of
+/// the median stride (needs three strides to have a median worth trusting).
+fn drop_end_ripples(strikes: &mut Vec<f64>) {
+    if strikes.len() < 4 {
+        return;
+    }
+    let mut strides: Vec<f64> = strikes.windows(2).map(|w| w[1] - w[0]).collect();
+    strides.sort_by(f64::total_cmp);
+    let median = strides[strides.len() / 2];
+    let short = |a: f64, b: f64| b - a < END_STRIDE_MIN_SHARE * median;
+    if short(strikes[strikes.len() - 2], strikes[strikes.len() - 1]) {
+        strikes.pop();
+    }
+    if short(strikes[0], strikes[1]) {
+        strikes.remove(0);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -181,6 +206,16 @@ mod tests {
         let mut out = [0.0f32; 2];
         p.write(2, &mut out);
         assert!((out[0] - 1.0).abs() < 1e-7 && out[1].abs() < 1e-7, "{out:?}");
+    }
+
+    #[test]
+    fn short_end_strides_are_ripples() {
+        let mut strikes = vec![0.6, 1.2, 2.4, 3.5, 4.7, 5.5];
+        drop_end_ripples(&mut strikes);
+        assert_eq!(strikes, [1.2, 2.4, 3.5, 4.7]);
+        let mut regular = vec![0.0, 1.1, 2.3, 3.4];
+        drop_end_ripples(&mut regular);
+        assert_eq!(regular, [0.0, 1.1, 2.3, 3.4]);
     }
 
     #[test]

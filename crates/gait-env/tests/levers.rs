@@ -1,0 +1,280 @@
+//! The walking levers (issue 13 part 3; DeepMimic, Peng et al. 2018): reference-state initialisation,
+//! early termination on the pose, the gait-phase input and the foot-slip penalty. Each test fails
+//! without the lever it checks.
+
+mod common;
+
+use std::sync::Arc;
+
+use gait_env::{
+    EnvSpec, EpisodeStatus, GaitEnv, MusclePredictor, N_COMPLETE, N_MUSCLE_VALUES, N_PHASE,
+    N_REDUCED, ObsLayout, TerminationReason,
+};
+
+/// Reference-state initialisation: the drawn frame sets every coordinate *and* speed, the first step
+/// is compared with the next frame, and the phase input starts at the drawn frame.
+#[test]
+fn random_start_sets_state_targets_and_phase_from_the_drawn_frame() {
+    let spec = common::spec_with(|c| {
+        c.episode.random_start = true;
+        c.phase_input = true;
+    });
+    let motion = common::motion();
+    let mut env = GaitEnv::new(spec.clone(), 11);
+    let obs = env.reset().unwrap().to_vec();
+    let f = env.frame();
+    assert!(f > 0, "seed 11 should not draw frame 0");
+    let data = env.sim().data();
+    for (c, coordinate) in spec.model().coordinates.iter().enumerate() {
+        if coordinate.locked {
+            continue;
+        }
+        let name = &coordinate.name;
+        assert!((data.q[c] - motion.frame(f)[c]).abs() < 1e-9, "{name}");
+        let speed = motion.frame_speeds(f).unwrap()[c];
+        assert!((data.qdot[c] - speed).abs() < 1e-9, "{name}_speed");
+    }
+    let angle = std::f64::consts::TAU * spec.phase().unwrap().at(f);
+    assert_eq!(obs[N_COMPLETE], angle.sin() as f32);
+    assert_eq!(obs[N_COMPLETE + 1], angle.cos() as f32);
+
+    let o = env.step(&[0.1; 17]).unwrap();
+    assert_eq!((o.info.step, o.info.frame), (1, f + 1));
+    let data = env.sim().data();
+    let im = spec.imitation();
+    let (tp, ts) = im.tracked_targets(f + 1);
+    let t = gait_env::reward_terms(
+        &spec.config().reward,
+        &gait_env::RewardInput {
+            pelvis: im.pelvis_indices().map(|c| data.q[c]),
+            pelvis_target: im.pelvis_target(f + 1, [0.0, 0.0]),
+            positions: &im.tracked_indices().map(|c| data.q[c]),
+            target_positions: &tp,
+            speeds: &im.tracked_indices().map(|c| data.qdot[c]),
+            target_speeds: &ts,
+            controls: &[f64::from(0.1f32); 17],
+            slip_speed: 0.0,
+        },
+    );
+    assert_eq!((o.info.terms.goal, o.info.terms.position), (t.goal, t.position));
+    assert_eq!(o.info.terms.velocity, t.velocity);
+    let angle = std::f64::consts::TAU * spec.phase().unwrap().at(f + 1);
+    assert_eq!(env.observation()[N_COMPLETE], angle.sin() as f32);
+    assert_eq!(spec.episode_limit(f), 1050.min(1056 - f - 1));
+}
+
+/// Runs the passive model (zero controls) from frame 0 until the episode ends; returns every step's
+/// status and pose deviation from the step's imitation frame.
+fn passive_episode(spec: &Arc<EnvSpec>) -> Vec<(EpisodeStatus, (f64, f64, f64))> {
+    let mut env = GaitEnv::new(spec.clone(), 0);
+    env.reset().unwrap();
+    let mut steps = Vec::new();
+    loop {
+        let o = env.step(&[0.0; 17]).unwrap();
+        let error = spec.pose_error(&env.sim().data().q, o.info.frame);
+        steps.push((o.status, error));
+        if o.status.is_done() {
+            return steps;
+        }
+    }
+}
+
+/// Early termination: the first step whose joint RMS exceeds `max_pose_error` terminates the episode
+/// with its own reason (not a truncation, not a fall), reporting the deviations; without the bound
+/// the same step runs on.
+#[test]
+fn pose_error_terminates_at_the_first_step_beyond_the_bound() {
+    let bound = 0.1;
+    let free = passive_episode(&common::spec_with(|_| {}));
+    let first_beyond = free
+        .iter()
+        .position(|(_, (rms, _, _))| *rms > bound)
+        .expect("the passive model strays 0.1 rad RMS before it falls");
+    assert_eq!(free[first_beyond].0, EpisodeStatus::Running);
+
+    let spec = common::spec_with(|c| c.episode.max_pose_error = Some(bound));
+    let bounded = passive_episode(&spec);
+    assert_eq!(bounded.len(), first_beyond + 1);
+    let (status, (rms, dy, dtilt)) = bounded[first_beyond];
+    let EpisodeStatus::Terminated(TerminationReason::PoseError {
+        joint_rms,
+        pelvis_height_error,
+        pelvis_tilt_error,
+    }) = status
+    else {
+        panic!("expected a pose-error termination, got {status:?}");
+    };
+    assert_eq!(
+        (joint_rms, pelvis_height_error, pelvis_tilt_error),
+        (rms, dy, dtilt)
+    );
+    assert!(joint_rms > bound);
+    assert_eq!(status.label(), "terminated:pose_error");
+    // Bit-identical up to the termination: the bound changes nothing else.
+    assert_eq!(&bounded[..first_beyond], &free[..first_beyond]);
+}
+
+/// Early termination on the pelvis height alone.
+#[test]
+fn pelvis_height_error_terminates() {
+    let bound = 0.02;
+    let free = passive_episode(&common::spec_with(|_| {}));
+    let first_beyond = free
+        .iter()
+        .position(|(_, (_, dy, _))| *dy > bound)
+        .expect("the passive model sinks 2 cm below the reference before it falls");
+    let spec = common::spec_with(|c| c.episode.max_pelvis_height_error = Some(bound));
+    let bounded = passive_episode(&spec);
+    assert_eq!(bounded.len(), first_beyond + 1);
+    assert!(matches!(
+        bounded[first_beyond].0,
+        EpisodeStatus::Terminated(TerminationReason::PoseError { pelvis_height_error, .. })
+            if pelvis_height_error > bound
+    ));
+}
+
+/// The phase input: 2 values after everything else (complete 93, reduced 48, augmented 46 + 45 + 2
+/// with the predictor still reading the 46), the rest of the observation unchanged; the phase of the
+/// thesis data advances by one stride per right heel strike.
+#[test]
+fn phase_input_appends_sin_cos_after_every_layout() {
+    let plain = common::spec_with(|_| {});
+    let phased = common::spec_with(|c| c.phase_input = true);
+    assert_eq!((plain.obs_len(), phased.obs_len()), (91, 91 + N_PHASE));
+    let names = phased.obs_names();
+    assert_eq!(names.len(), 93);
+    assert_eq!(names[91].0, "gait_phase_sin");
+    assert_eq!(names[92].0, "gait_phase_cos");
+    assert_eq!(phased.obs_description(), "complete observation + gait phase");
+    let mut a = GaitEnv::new(plain, 0);
+    let mut b = GaitEnv::new(phased.clone(), 0);
+    assert_eq!(a.reset().unwrap(), &b.reset().unwrap()[..91]);
+    for _ in 0..5 {
+        a.step(&[0.2; 17]).unwrap();
+        b.step(&[0.2; 17]).unwrap();
+    }
+    assert_eq!(a.observation(), &b.observation()[..91]);
+    let p = phased.phase().unwrap();
+    let angle = std::f64::consts::TAU * p.at(5);
+    assert_eq!(b.observation()[91..], [angle.sin() as f32, angle.cos() as f32]);
+    // 175-FIX holds ≈ 10.5 s of walking: strides of a walk (0.8–1.6 s), the phase 0 at each strike.
+    let strikes = p.heel_strikes();
+    assert!(strikes.len() >= 5, "{strikes:?}");
+    assert!(
+        strikes.windows(2).all(|w| (0.8..1.6).contains(&(w[1] - w[0]))),
+        "{strikes:?}"
+    );
+
+    let reduced = common::spec_with(|c| {
+        c.obs = ObsLayout::Reduced;
+        c.phase_input = true;
+    });
+    assert_eq!(reduced.obs_len(), N_REDUCED + N_PHASE);
+    let mut r = GaitEnv::new(reduced.clone(), 0);
+    let obs = r.reset().unwrap();
+    assert_eq!(obs.len(), 48);
+    let angle = std::f64::consts::TAU * reduced.phase().unwrap().at(0);
+    assert_eq!(obs[46..], [angle.sin() as f32, angle.cos() as f32]);
+
+    let mut config = common::thesis_config();
+    config.obs = ObsLayout::Augmented;
+    config.phase_input = true;
+    let file = config.imitation.clone();
+    let augmented = EnvSpec::new(
+        common::model(),
+        common::motion(),
+        &file,
+        config,
+        Some(Arc::new(FixedPredictor)),
+    )
+    .unwrap();
+    let mut g = GaitEnv::new(augmented.clone(), 0);
+    let obs = g.reset().unwrap().to_vec();
+    assert_eq!(obs.len(), 93);
+    assert_eq!(obs[N_REDUCED], 0.5);
+    assert_eq!(obs[90], 0.5 + 44.0 / 100.0);
+    let angle = std::f64::consts::TAU * augmented.phase().unwrap().at(0);
+    assert_eq!(obs[91..], [angle.sin() as f32, angle.cos() as f32]);
+}
+
+/// The predictor sees exactly the reduced 46 and writes the 45 (it asserts the lengths).
+struct FixedPredictor;
+
+impl MusclePredictor for FixedPredictor {
+    fn predict(&self, reduced: &[f32], out: &mut [f32]) {
+        assert_eq!((reduced.len(), out.len()), (N_REDUCED, N_MUSCLE_VALUES));
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = 0.5 + k as f32 / 100.0;
+        }
+    }
+}
+
+/// Data too short for a stride: a clear error naming the file and the lever.
+#[test]
+fn phase_input_without_a_stride_is_an_error() {
+    let mut config = common::thesis_config();
+    config.phase_input = true;
+    let file = config.imitation.clone();
+    let e = EnvSpec::new(
+        common::model(),
+        common::truncated_motion(40),
+        &file,
+        config,
+        None,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("175-FIX.csv") && e.contains("phase_input"), "{e}");
+    assert!(e.contains("heel strike"), "{e}");
+}
+
+/// The slip penalty: its own reward term, w_slip · the mean slip speed of the loaded spheres the
+/// simulator reports, subtracted from the total; the thesis (weight 0) reports 0.
+#[test]
+fn slip_penalty_is_reported_and_subtracted() {
+    let weight = 0.5;
+    let mut plain = GaitEnv::new(common::spec_with(|_| {}), 0);
+    let mut slip = GaitEnv::new(common::spec_with(|c| c.reward.slip_weight = weight), 0);
+    plain.reset().unwrap();
+    slip.reset().unwrap();
+    let mut penalised = 0;
+    for _ in 0..30 {
+        let a = plain.step(&[0.3; 17]).unwrap();
+        let b = slip.step(&[0.3; 17]).unwrap();
+        assert_eq!(a.info.terms.slip, 0.0);
+        let contacts = &slip.sim().data().sphere_contacts;
+        let loaded: Vec<f64> = contacts
+            .iter()
+            .filter(|c| c.normal_force > 20.0)
+            .map(|c| c.slip_speed)
+            .collect();
+        let mean = if loaded.is_empty() {
+            0.0
+        } else {
+            loaded.iter().sum::<f64>() / loaded.len() as f64
+        };
+        assert!((b.info.terms.slip - weight * mean).abs() < 1e-12);
+        assert!((a.info.terms.total - b.info.terms.total - b.info.terms.slip).abs() < 1e-12);
+        penalised += usize::from(b.info.terms.slip > 0.0);
+        if a.status.is_done() {
+            break;
+        }
+    }
+    assert!(penalised > 0, "some loaded sphere should slip in 30 steps");
+}
+
+/// The walking reference (AB06, 2 strides of 14.44–16.83 s repeated) has a phase too: its strides last
+/// ≈ 1.2 s each.
+#[test]
+fn walking_reference_has_a_phase() {
+    let mut config = common::thesis_config();
+    config.imitation = common::repo().join("data/AB06-walk.csv");
+    config.phase_input = true;
+    let spec = EnvSpec::load(config, None).unwrap();
+    let strikes = spec.phase().unwrap().heel_strikes();
+    assert!(strikes.len() >= 7, "{strikes:?}");
+    assert!(
+        strikes.windows(2).all(|w| (1.0..1.4).contains(&(w[1] - w[0]))),
+        "{strikes:?}"
+    );
+}
