@@ -65,8 +65,8 @@ pub use figures::{
 pub use muscle_phases::{BoxStats, MusclePhaseForces, muscle_forces_by_phase};
 pub use quality::{
     ContactSeries, GaitQuality, QualityMeasure, QualityRow, QualitySettings, SideQuality,
-    SlipSummary, gait_quality, quality_csv, quality_episodes_csv, quality_episodes_markdown,
-    quality_markdown, quality_rows, loaded_slip, slip_summary,
+    SlipSummary, gait_quality, loaded_slip, quality_csv, quality_episodes_csv,
+    quality_episodes_markdown, quality_markdown, quality_rows, slip_summary,
 };
 pub use record::{
     EpisodeRecord, Joint, LegAngles, LegPoints, ProsthesisTorques, SagittalPoint, Side,

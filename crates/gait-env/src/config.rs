@@ -251,12 +251,18 @@ mod tests {
     #[test]
     fn levers_parse_round_trip_and_are_checked() {
         let text = THESIS_TOML
-            .replace("obs = \"complete\"", "obs = \"complete\"\nphase_input = true")
+            .replace(
+                "obs = \"complete\"",
+                "obs = \"complete\"\nphase_input = true",
+            )
             .replace(
                 "start_noise_speed = 0.0",
                 "start_noise_speed = 0.0\nmax_pose_error = 0.5\nmax_pelvis_height_error = 0.1",
             )
-            .replace("effort_weight = 0.001", "effort_weight = 0.001\nslip_weight = 0.2");
+            .replace(
+                "effort_weight = 0.001",
+                "effort_weight = 0.001\nslip_weight = 0.2",
+            );
         let c = parse(&text, Path::new("w.toml")).unwrap();
         assert!(c.phase_input);
         assert_eq!(c.episode.max_pose_error, Some(0.5));

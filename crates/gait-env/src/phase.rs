@@ -205,7 +205,10 @@ mod tests {
         }
         let mut out = [0.0f32; 2];
         p.write(2, &mut out);
-        assert!((out[0] - 1.0).abs() < 1e-7 && out[1].abs() < 1e-7, "{out:?}");
+        assert!(
+            (out[0] - 1.0).abs() < 1e-7 && out[1].abs() < 1e-7,
+            "{out:?}"
+        );
     }
 
     #[test]

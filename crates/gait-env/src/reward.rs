@@ -91,7 +91,10 @@ pub fn slip_load_threshold() -> f64 {
 
 /// Mean slip speed (m/s) over the loaded spheres of `(slip speed, normal force)` pairs, loaded and
 /// slip as [`gait_analysis::quality::slip::loaded_slip`] defines them; 0 when none is loaded.
-pub fn mean_loaded_slip(contacts: impl IntoIterator<Item = (f64, f64)>, load_threshold: f64) -> f64 {
+pub fn mean_loaded_slip(
+    contacts: impl IntoIterator<Item = (f64, f64)>,
+    load_threshold: f64,
+) -> f64 {
     let (sum, n) = contacts
         .into_iter()
         .filter_map(|(v, f)| gait_analysis::loaded_slip(v, f, load_threshold))

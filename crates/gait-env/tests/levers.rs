@@ -56,7 +56,10 @@ fn random_start_sets_state_targets_and_phase_from_the_drawn_frame() {
             slip_speed: 0.0,
         },
     );
-    assert_eq!((o.info.terms.goal, o.info.terms.position), (t.goal, t.position));
+    assert_eq!(
+        (o.info.terms.goal, o.info.terms.position),
+        (t.goal, t.position)
+    );
     assert_eq!(o.info.terms.velocity, t.velocity);
     let angle = std::f64::consts::TAU * spec.phase().unwrap().at(f + 1);
     assert_eq!(env.observation()[N_COMPLETE], angle.sin() as f32);
@@ -145,7 +148,10 @@ fn phase_input_appends_sin_cos_after_every_layout() {
     assert_eq!(names.len(), 93);
     assert_eq!(names[91].0, "gait_phase_sin");
     assert_eq!(names[92].0, "gait_phase_cos");
-    assert_eq!(phased.obs_description(), "complete observation + gait phase");
+    assert_eq!(
+        phased.obs_description(),
+        "complete observation + gait phase"
+    );
     let mut a = GaitEnv::new(plain, 0);
     let mut b = GaitEnv::new(phased.clone(), 0);
     assert_eq!(a.reset().unwrap(), &b.reset().unwrap()[..91]);
@@ -156,12 +162,17 @@ fn phase_input_appends_sin_cos_after_every_layout() {
     assert_eq!(a.observation(), &b.observation()[..91]);
     let p = phased.phase().unwrap();
     let angle = std::f64::consts::TAU * p.at(5);
-    assert_eq!(b.observation()[91..], [angle.sin() as f32, angle.cos() as f32]);
+    assert_eq!(
+        b.observation()[91..],
+        [angle.sin() as f32, angle.cos() as f32]
+    );
     // 175-FIX holds ≈ 10.5 s of walking: strides of a walk (0.8–1.6 s), the phase 0 at each strike.
     let strikes = p.heel_strikes();
     assert!(strikes.len() >= 5, "{strikes:?}");
     assert!(
-        strikes.windows(2).all(|w| (0.8..1.6).contains(&(w[1] - w[0]))),
+        strikes
+            .windows(2)
+            .all(|w| (0.8..1.6).contains(&(w[1] - w[0]))),
         "{strikes:?}"
     );
 
@@ -224,7 +235,10 @@ fn phase_input_without_a_stride_is_an_error() {
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("175-FIX.csv") && e.contains("phase_input"), "{e}");
+    assert!(
+        e.contains("175-FIX.csv") && e.contains("phase_input"),
+        "{e}"
+    );
     assert!(e.contains("heel strike"), "{e}");
 }
 
@@ -274,7 +288,9 @@ fn walking_reference_has_a_phase() {
     let strikes = spec.phase().unwrap().heel_strikes();
     assert!(strikes.len() >= 7, "{strikes:?}");
     assert!(
-        strikes.windows(2).all(|w| (1.0..1.4).contains(&(w[1] - w[0]))),
+        strikes
+            .windows(2)
+            .all(|w| (1.0..1.4).contains(&(w[1] - w[0]))),
         "{strikes:?}"
     );
 }

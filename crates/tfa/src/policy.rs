@@ -96,6 +96,26 @@ pub fn run_env_spec(
     EnvSpec::load(config, predictor).context("loading the gait environment")
 }
 
+/// Why a checkpoint taking `policy_obs` observation values cannot act in `spec`, in one line; names
+/// the gait-phase input when it is the difference (`phase_input`, 2 values after the layout's).
+pub fn obs_mismatch(checkpoint: &Path, policy_obs: usize, spec: &EnvSpec) -> String {
+    let hint = if policy_obs == spec.obs_len() + gait_env::N_PHASE {
+        "; the policy was trained with the gait-phase input: evaluate it with an environment \
+         config that sets `phase_input = true`"
+    } else if policy_obs + gait_env::N_PHASE == spec.obs_len() {
+        "; the policy was trained without the gait-phase input: evaluate it with an environment \
+         config without `phase_input`"
+    } else {
+        ""
+    };
+    format!(
+        "{}: the policy takes {policy_obs} observation values, the environment ({}) gives {}{hint}",
+        checkpoint.display(),
+        spec.obs_description(),
+        spec.obs_len()
+    )
+}
+
 /// A PPO checkpoint acting in the gait environment.
 #[derive(Debug)]
 pub struct CheckpointPolicy {
@@ -117,13 +137,7 @@ impl CheckpointPolicy {
         let space = ppo::ActionSpace::new(spec.control_ranges()).context("gait control ranges")?;
         let inner = InferencePolicy::load(checkpoint, space)?;
         if inner.obs_dim() != spec.obs_len() {
-            bail!(
-                "{}: the policy takes {} observation values, the environment ({} observation) gives {}",
-                checkpoint.display(),
-                inner.obs_dim(),
-                spec.config().obs,
-                spec.obs_len()
-            );
+            bail!("{}", obs_mismatch(checkpoint, inner.obs_dim(), spec));
         }
         Ok(CheckpointPolicy {
             raw: vec![0.0; inner.obs_dim()],

@@ -258,6 +258,30 @@ fn bad_input_is_a_one_line_error() {
         err.contains("checkpoint.bin") && err.contains("takes 91") && err.contains("gives 46"),
         "{err}"
     );
+    // A policy trained without the gait-phase input refuses an environment with it, and says so.
+    let phased = scratch().join("env_phase.toml");
+    let thesis = read(&repo().join("configs/env.toml"));
+    std::fs::write(
+        &phased,
+        thesis.replace(
+            "obs = \"complete\"",
+            "obs = \"complete\"\nphase_input = true",
+        ),
+    )
+    .unwrap();
+    let err = one_line_error(&[
+        "eval",
+        "--run",
+        trained_run().to_str().unwrap(),
+        "--env-config",
+        phased.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("takes 91")
+            && err.contains("(complete observation + gait phase) gives 93")
+            && err.contains("without the gait-phase input"),
+        "{err}"
+    );
     // A classic-control run cannot drive the gait environment.
     let cart = scratch().join("cartpole");
     ok(&[

@@ -132,7 +132,8 @@ pub struct Stats {
 }
 
 impl Stats {
-    fn of(values: impl Iterator<Item = f64> + Clone) -> Stats {
+    /// Mean, sample sd (0 for one value), min and max of `values` (at least one).
+    pub fn of(values: impl Iterator<Item = f64> + Clone) -> Stats {
         let n = values.clone().count() as f64;
         let mean = values.clone().sum::<f64>() / n;
         let ss = values.clone().map(|v| (v - mean).powi(2)).sum::<f64>();

@@ -25,8 +25,11 @@
 //! ```
 //!
 //! Outputs in `<root>/<name>/`: `config.toml` (the resolved grid), `experiment.{md,csv}` (point, obs,
-//! categories, hidden, seed, mean ± sd return and length, cycles, mean RMSEs of Tables 4.6/4.7) and,
-//! when points have gait cycles, `overlay.png` (Fig. 4.7) and `symmetry_*_all.{md,csv}`.
+//! categories, hidden, seed, mean ± sd return and length, cycles, mean RMSEs of Tables 4.6/4.7, then
+//! the gait-quality columns of [`super::ablation`]: slip median, range ratios per leg, steps and
+//! their imbalance, TS, training wall time), `experiment_seeds.{md,csv}` (the same per configuration,
+//! mean ± sd over its seeds) and, when points have gait cycles, `overlay.png` (Fig. 4.7) and
+//! `symmetry_*_all.{md,csv}`.
 
 use std::path::{Path, PathBuf};
 
@@ -36,6 +39,7 @@ use ppo::inference::checkpoint_progress;
 use ppo::run::{CHECKPOINT_FILE, CONFIG_FILE};
 use serde::{Deserialize, Serialize};
 
+use super::ablation::{self, QualityColumns, SeedRow};
 use super::eval::{EvalArgs, EvalOutcome, evaluate};
 use super::train::{ObsLayout, TrainArgs, TrainConfig};
 use crate::io::write_atomic;
@@ -439,19 +443,35 @@ fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Resul
         "# Experiment results\n\nOne row per grid point: `tfa eval` of the final checkpoint (mean ± sample sd \
          over the episodes). Cycles: complete gait cycles per foot (right/left). RMSE L–R: mean over hip, \
          knee and ankle of the left-vs-right RMSE (Table 4.6, deg); RMSE model–imitation: mean over both \
-         legs' joints (Table 4.7, deg); `-` when a foot had no complete cycle.\n\n\
-         | point | obs | categories | hidden | seed | iterations | episodes | return | length (steps) | cycles | RMSE L–R (deg) | RMSE model–imitation (deg) |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         legs' joints (Table 4.7, deg); `-` when a foot had no complete cycle. Gait quality (pooled over \
+         the episodes; `tfa eval`'s gait_quality.md): slip median of the loaded contact spheres, range \
+         ratios (P95 − P5 span over the reference's), heel strikes and their imbalance |R − L| / max, TS \
+         (mean trend symmetry of Table 4.7, shape only), training wall time.\n\n\
+         | point | obs | categories | hidden | seed | iterations | episodes | return | length (steps) | cycles | RMSE L–R (deg) | RMSE model–imitation (deg) | ",
     );
+    md += &ablation::MD_COLUMNS.join(" | ");
+    md += " |\n|---|---|---|---|---|---|---|---|---|---|---|---|";
+    md += &"---|".repeat(ablation::MD_COLUMNS.len());
+    md.push('\n');
     let mut csv = String::from(
         "point,obs,categories,hidden,seed,iterations,episodes,return_mean,return_sd,length_mean,length_sd,\
-         cycles_right,cycles_left,rmse_left_right_deg,rmse_model_imitation_deg\n",
+         cycles_right,cycles_left,rmse_left_right_deg,rmse_model_imitation_deg,",
     );
+    csv += ablation::CSV_COLUMNS;
+    csv.push('\n');
+    let mut seed_rows = Vec::new();
     for (p, o) in outcomes {
         let c = &p.config;
         let (lr, mi) = mean_rmses(o);
+        let quality = QualityColumns::of(o, &dir.join(&p.name), c.ppo.iterations as u64);
+        seed_rows.push(SeedRow {
+            point: &p.name,
+            length: o.lengths.mean,
+            episode_return: o.returns.mean,
+            quality,
+        });
         md += &format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:.3} ± {:.3} | {:.1} ± {:.1} | {}/{} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.3} ± {:.3} | {:.1} ± {:.1} | {}/{} | {} | {} | {} |\n",
             p.name,
             obs_name(c.obs),
             c.ppo.categories,
@@ -466,10 +486,11 @@ fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Resul
             o.cycles[0],
             o.cycles[1],
             opt(lr, 2),
-            opt(mi, 2)
+            opt(mi, 2),
+            quality.markdown()
         );
         csv += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             p.name,
             obs_name(c.obs),
             c.ppo.categories,
@@ -484,7 +505,8 @@ fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Resul
             o.cycles[0],
             o.cycles[1],
             lr.map_or(String::new(), |x| x.to_string()),
-            mi.map_or(String::new(), |x| x.to_string())
+            mi.map_or(String::new(), |x| x.to_string()),
+            quality.csv()
         );
     }
     if outcomes.iter().all(|(_, o)| o.report.is_none()) {
@@ -494,7 +516,14 @@ fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Resul
     let (md_path, csv_path) = (dir.join("experiment.md"), dir.join("experiment.csv"));
     write_atomic(&md_path, &md)?;
     write_atomic(&csv_path, &csv)?;
-    Ok(vec![md_path, csv_path])
+    let (seeds_md, seeds_csv) = ablation::seeds_table(&seed_rows);
+    let (seeds_md_path, seeds_csv_path) = (
+        dir.join("experiment_seeds.md"),
+        dir.join("experiment_seeds.csv"),
+    );
+    write_atomic(&seeds_md_path, &seeds_md)?;
+    write_atomic(&seeds_csv_path, &seeds_csv)?;
+    Ok(vec![md_path, csv_path, seeds_md_path, seeds_csv_path])
 }
 
 #[cfg(test)]
@@ -649,6 +678,21 @@ mod tests {
         let lr: f64 = row[13].parse().unwrap();
         assert!(lr > 0.0 && lr < 5.0, "{lr}");
         assert_eq!(row[14], "0");
+        // Gait-quality columns: no quality and no metrics.csv here (empty cells); the imitation
+        // against itself has trend symmetry 0.
+        assert_eq!(row.len(), 27, "{csv}");
+        assert_eq!((row[15], row[26]), ("", ""), "{csv}");
+        let ts: f64 = row[25].parse().unwrap();
+        assert!(ts.abs() < 1e-9, "{ts}");
+        let seeds = std::fs::read_to_string(dir.join("experiment_seeds.csv")).unwrap();
+        assert_eq!(seeds.lines().count(), 3, "{seeds}");
+        assert!(
+            seeds
+                .lines()
+                .nth(1)
+                .unwrap()
+                .starts_with("complete-k5-h100,1,1,0,1,0,")
+        );
         let md = std::fs::read_to_string(dir.join("experiment.md")).unwrap();
         assert!(
             md.contains("| 1.000 ± 0.500 |") && md.contains("| 11/12 |"),

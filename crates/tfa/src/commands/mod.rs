@@ -1,5 +1,6 @@
-//! One module per `tfa` subcommand.
+//! One module per `tfa` subcommand (and `ablation`: the gait-quality columns of `tfa experiment`).
 
+pub mod ablation;
 pub mod bench;
 pub mod env_check;
 pub mod eval;
