@@ -674,6 +674,67 @@ mod tests {
         assert!(p.len() >= 2 && s.eval.episodes <= 5);
     }
 
+    /// The walking ablation (docs/walking.md): the thesis environment, then the AB06 reference, then
+    /// one lever more per row, the last row being configs/walk_env.toml; 3 seeds, 700 iterations.
+    #[test]
+    fn walking_ablation_adds_one_lever_per_row() {
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let s = ExperimentSpec::load(&repo.join("configs/walking_ablation.toml")).unwrap();
+        assert_eq!(s.grid.seeds, [1, 2, 3]);
+        assert_eq!(s.train.iterations, Some(700));
+        assert_eq!(s.eval.episodes, 50);
+        let base = TrainConfig::thesis();
+        // Paths in the grid are relative to the repository root (tests run in the crate folder).
+        let envs: Vec<(String, gait_env::EnvConfig)> = s
+            .grid
+            .env
+            .iter()
+            .map(|v| {
+                let mut v = v.clone();
+                v.config = v.config.map(|c| repo.join(c));
+                (v.name.clone(), v.resolve(&base, None).unwrap().0)
+            })
+            .collect();
+        let names: Vec<&str> = envs.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "thesis-175fix",
+                "thesis-ab06",
+                "ab06-rsi",
+                "ab06-rsi-et",
+                "ab06-rsi-et-phase",
+                "walk"
+            ]
+        );
+        let thesis = gait_env::EnvConfig::thesis();
+        assert_eq!(envs[0].1, thesis);
+        let mut expected = thesis.clone();
+        expected.imitation = "data/AB06-walk.csv".into();
+        assert_eq!(envs[1].1, expected);
+        // Each row removes back to the previous one by switching its lever off.
+        let walk = gait_env::EnvConfig::from_file(&repo.join("configs/walk_env.toml")).unwrap();
+        let levers: [fn(&mut gait_env::EnvConfig); 4] = [
+            |c| c.episode.random_start = false,
+            |c| {
+                c.episode.max_pose_error = None;
+                c.episode.max_pelvis_height_error = None;
+                c.episode.max_pelvis_tilt_error = None;
+            },
+            |c| c.phase_input = false,
+            |c| c.reward.slip_weight = 0.0,
+        ];
+        for (i, off) in levers.iter().enumerate() {
+            let mut row = envs[i + 2].1.clone();
+            assert_ne!(row, envs[i + 1].1, "{}", envs[i + 2].0);
+            off(&mut row);
+            assert_eq!(row, envs[i + 1].1, "{}", envs[i + 2].0);
+        }
+        assert_eq!(envs[5].1, walk);
+        assert!(walk.phase_input && walk.episode.random_start && walk.reward.slip_weight > 0.0);
+        assert_eq!(walk.episode.max_pose_error, Some(0.5));
+    }
+
     #[test]
     fn bad_grid_names_file_line_and_field() {
         let e = spec("name = \"x\"\n[grid]\nhiden = [1]\n")
