@@ -39,6 +39,21 @@ fn ok(args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
+/// The error line of a failing command whose other stderr lines are notes (`tfa: note: …`), e.g.
+/// about an `--env-config` overriding the run's stored environment.
+fn error_after_notes(args: &[&str]) -> String {
+    let out = tfa(args);
+    assert_eq!(out.status.code(), Some(1), "tfa {args:?} should fail");
+    let err = String::from_utf8_lossy(&out.stderr).trim_end().to_string();
+    let (notes, last) = err.rsplit_once('\n').unwrap_or(("", err.as_str()));
+    assert!(
+        notes.lines().all(|l| l.starts_with("tfa: note: ")),
+        "{err}"
+    );
+    assert!(last.starts_with("tfa: ") && !last.starts_with("tfa: note:"), "{err}");
+    last.to_string()
+}
+
 fn one_line_error(args: &[&str]) -> String {
     let out = tfa(args);
     assert_eq!(out.status.code(), Some(1), "tfa {args:?} should fail");
@@ -269,7 +284,7 @@ fn bad_input_is_a_one_line_error() {
         ),
     )
     .unwrap();
-    let err = one_line_error(&[
+    let err = error_after_notes(&[
         "eval",
         "--run",
         trained_run().to_str().unwrap(),
@@ -280,6 +295,53 @@ fn bad_input_is_a_one_line_error() {
         err.contains("takes 91")
             && err.contains("(complete observation + gait phase) gives 93")
             && err.contains("without the gait-phase input"),
+        "{err}"
+    );
+    // The walking configuration's policy (gait-phase input, early termination): trains, evaluates
+    // in its stored environment (episodes can end by the pose bound), and refuses the thesis one.
+    let walk = scratch().join("walk");
+    ok(&[
+        "train",
+        "--config",
+        "configs/walk.toml",
+        "--out",
+        walk.to_str().unwrap(),
+        "--workers",
+        "2",
+        "--steps",
+        "64",
+        "--minibatch",
+        "64",
+        "--iterations",
+        "2",
+        "--hidden",
+        "16",
+    ]);
+    let stored = read(&walk.join("config.toml"));
+    assert!(stored.contains("phase_input = true"), "{stored}");
+    let out = walk.join("eval-walk");
+    ok(&[
+        "eval",
+        "--run",
+        walk.to_str().unwrap(),
+        "--episodes",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let episodes = read(&out.join("episodes.csv"));
+    assert!(episodes.contains("terminated:pose_error"), "{episodes}");
+    let err = error_after_notes(&[
+        "eval",
+        "--run",
+        walk.to_str().unwrap(),
+        "--env-config",
+        "configs/env.toml",
+    ]);
+    assert!(
+        err.contains("takes 93")
+            && err.contains("(complete observation) gives 91")
+            && err.contains("trained with the gait-phase input"),
         "{err}"
     );
     // A classic-control run cannot drive the gait environment.
