@@ -125,6 +125,8 @@ fn bench_overhead(c: &mut Criterion) {
                     speeds: &tracked.map(|c| data.qdot[c]),
                     target_speeds: &ts,
                     controls: &applied,
+                    // The thesis reward (no slip penalty) reads no contact.
+                    slip_speed: 0.0,
                 },
             );
             (obs[0], terms.total)

@@ -137,6 +137,25 @@ impl EnvConfig {
             .expect("configs/env.toml (embedded) is valid")
     }
 
+    /// The evaluation protocol of this environment (the thesis's, common to every ablation row):
+    /// every episode starts at imitation frame 0 without start noise, ends only by a fall, a
+    /// non-finite state or the time limit, and is scored by the thesis reward (no slip penalty). The
+    /// training devices — reference-state initialisation, early termination on the pose, the slip
+    /// penalty, start noise — are off; what the policy observes (layout, phase input), the reference,
+    /// the model and the simulator are kept. For the thesis configuration it is the configuration
+    /// itself.
+    pub fn evaluation(&self) -> EnvConfig {
+        let mut c = self.clone();
+        let e = &mut c.episode;
+        e.random_start = false;
+        (e.start_noise_angle, e.start_noise_speed) = (0.0, 0.0);
+        e.max_pose_error = None;
+        e.max_pelvis_height_error = None;
+        e.max_pelvis_tilt_error = None;
+        c.reward.slip_weight = 0.0;
+        c
+    }
+
     /// Reads a config file (every field required except `[sim]`).
     pub fn from_file(path: &Path) -> Result<EnvConfig, EnvError> {
         let text = std::fs::read_to_string(path).map_err(|e| EnvError::Config {
@@ -293,6 +312,25 @@ mod tests {
         let c = EnvConfig::thesis();
         let back: EnvConfig = toml::from_str(&c.to_toml()).unwrap();
         assert_eq!(back, c);
+    }
+
+    #[test]
+    fn evaluation_protocol_switches_the_training_devices_off() {
+        let thesis = EnvConfig::thesis();
+        assert_eq!(thesis.evaluation(), thesis);
+        let mut walk = thesis.clone();
+        walk.imitation = "data/AB06-walk.csv".into();
+        walk.phase_input = true;
+        walk.episode.random_start = true;
+        walk.episode.start_noise_angle = 0.1;
+        walk.episode.max_pose_error = Some(0.5);
+        walk.episode.max_pelvis_tilt_error = Some(0.4);
+        walk.reward.slip_weight = 0.2;
+        let e = walk.evaluation();
+        let mut expected = thesis.clone();
+        expected.imitation = "data/AB06-walk.csv".into();
+        expected.phase_input = true;
+        assert_eq!(e, expected);
     }
 
     #[test]

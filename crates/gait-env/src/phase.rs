@@ -54,8 +54,10 @@ impl GaitPhase {
                 heel_strikes.len()
             ));
         }
-        if heel_strikes.windows(2).any(|w| !(w[1] > w[0])) {
-            return Err("heel strikes are not strictly increasing".into());
+        if !heel_strikes.iter().all(|t| t.is_finite())
+            || heel_strikes.windows(2).any(|w| w[1] <= w[0])
+        {
+            return Err("heel strikes are not finite and strictly increasing".into());
         }
         let last = heel_strikes.len() - 1;
         let phase = time

@@ -85,15 +85,36 @@ pub fn env_obs(obs: ObsLayout) -> gait_env::ObsLayout {
 /// or imitation file changed since training, unless `allow_changed_inputs`; the built-in
 /// `configs/env.toml` for a run from before environments were stored, with a note), or
 /// `env_config` when given (with a note that it overrides the run's). Its `obs` is the run's. An
-/// `augmented` run needs its muscle predictor (`predictor`).
+/// `augmented` run needs its muscle predictor (`predictor`). Unless `as_trained`, under the
+/// evaluation protocol ([`evaluation_environment`]).
 pub fn run_env_spec(
     run: &TrainedRun,
     env_config: Option<&Path>,
     predictor: Option<Arc<dyn MusclePredictor>>,
     allow_changed_inputs: bool,
+    as_trained: bool,
 ) -> anyhow::Result<Arc<EnvSpec>> {
     let config = run_environment(run, env_config, allow_changed_inputs)?;
+    let config = if as_trained {
+        config
+    } else {
+        evaluation_environment(config)
+    };
     EnvSpec::load(config, predictor).context("loading the gait environment")
+}
+
+/// `config` under the evaluation protocol ([`EnvConfig::evaluation`]: frame-0 starts, no early
+/// termination, no slip penalty), with a note on stderr when that changes it (a run trained with
+/// the walking levers).
+pub fn evaluation_environment(config: EnvConfig) -> EnvConfig {
+    let evaluation = config.evaluation();
+    if evaluation != config {
+        eprintln!(
+            "tfa: note: evaluating under the common protocol (episodes from frame 0, no early \
+             termination, no slip penalty; --as-trained for the training environment)"
+        );
+    }
+    evaluation
 }
 
 /// The environment configuration [`run_env_spec`] builds the environment from.

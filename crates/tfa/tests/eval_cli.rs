@@ -46,11 +46,11 @@ fn error_after_notes(args: &[&str]) -> String {
     assert_eq!(out.status.code(), Some(1), "tfa {args:?} should fail");
     let err = String::from_utf8_lossy(&out.stderr).trim_end().to_string();
     let (notes, last) = err.rsplit_once('\n').unwrap_or(("", err.as_str()));
+    assert!(notes.lines().all(|l| l.starts_with("tfa: note: ")), "{err}");
     assert!(
-        notes.lines().all(|l| l.starts_with("tfa: note: ")),
+        last.starts_with("tfa: ") && !last.starts_with("tfa: note:"),
         "{err}"
     );
-    assert!(last.starts_with("tfa: ") && !last.starts_with("tfa: note:"), "{err}");
     last.to_string()
 }
 
@@ -329,8 +329,41 @@ fn bad_input_is_a_one_line_error() {
         "--out",
         out.to_str().unwrap(),
     ]);
+    // Under the common protocol every episode starts at frame 0 and no pose bound ends it; as
+    // trained, the pose bound ends episodes and starts are drawn.
+    let episodes = read(&out.join("episodes.csv"));
+    assert!(!episodes.contains("terminated:pose_error"), "{episodes}");
+    assert!(
+        episodes
+            .lines()
+            .skip(1)
+            .all(|l| l.split(',').nth(2) == Some("0")),
+        "{episodes}"
+    );
+    // The evaluated environment ([env], after the run's training config) is the protocol's.
+    let evaluated = read(&out.join("config.toml"));
+    let (_, env) = evaluated.split_once("\n[env]").expect("[env] table");
+    assert!(
+        env.contains("random_start = false") && !env.contains("max_pose_error"),
+        "{env}"
+    );
+    assert!(env.contains("phase_input = true"), "{env}");
+    let out = walk.join("eval-as-trained");
+    ok(&[
+        "eval",
+        "--run",
+        walk.to_str().unwrap(),
+        "--episodes",
+        "3",
+        "--as-trained",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let episodes = read(&out.join("episodes.csv"));
     assert!(episodes.contains("terminated:pose_error"), "{episodes}");
+    let evaluated = read(&out.join("config.toml"));
+    let (_, env) = evaluated.split_once("\n[env]").expect("[env] table");
+    assert!(env.contains("max_pose_error = 0.5"), "{env}");
     let err = error_after_notes(&[
         "eval",
         "--run",

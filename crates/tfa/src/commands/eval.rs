@@ -11,7 +11,13 @@
 //! - `summary.md`: mean ± sd of return and length, episode ends, cycle counts, both tables and the
 //!   gait-quality tables (pooled and per episode);
 //! - `config.toml`: the resolved evaluation settings with the run's training and environment
-//!   configurations.
+//!   configurations (the environment as evaluated).
+//!
+//! The environment is the run's stored one under the common evaluation protocol
+//! (`gait_env::EnvConfig::evaluation`: episodes from frame 0, ending by a fall or the time limit,
+//! scored by the thesis reward; for a thesis run nothing changes), so runs trained with different
+//! walking levers are compared on the same episodes; `--as-trained` evaluates in the training
+//! environment exactly.
 //!
 //! Episode `k` uses the seed `nn::seed::derive(seed, [k])` for its environment and, unless
 //! `--deterministic`, for the policy's sampling RNG, so every episode is reproducible on its own and
@@ -85,6 +91,11 @@ pub struct EvalArgs {
     /// Go on although the run's model or imitation file changed since training.
     #[arg(long)]
     pub allow_changed_inputs: bool,
+    /// Evaluate in the training environment exactly (random starts, early termination, slip
+    /// penalty as trained); default: the common protocol (frame-0 starts, episodes end by a fall or
+    /// the time limit, thesis reward), which changes nothing for thesis runs.
+    #[arg(long)]
+    pub as_trained: bool,
 }
 
 /// The evaluation settings as written to `config.toml`.
@@ -99,6 +110,8 @@ struct EvalSettings {
     seed: u64,
     cycles: usize,
     predictor: Option<PathBuf>,
+    /// In the training environment exactly (`--as-trained`), or under the common protocol.
+    as_trained: bool,
     quality: QualityConfig,
 }
 
@@ -342,6 +355,7 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalOutcome> {
         args.env_config.as_deref(),
         predictor,
         args.allow_changed_inputs,
+        args.as_trained,
     )?;
     let template = CheckpointPolicy::load(&run.checkpoint, &spec, args.deterministic, args.seed)?;
     let out_dir = args.out.clone().unwrap_or_else(|| run.dir.join("eval"));
@@ -470,6 +484,7 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalOutcome> {
         seed: args.seed,
         cycles: args.cycles,
         predictor: args.predictor.clone(),
+        as_trained: args.as_trained,
         quality: QualityConfig {
             sphere_load_n: quality_settings.sphere_load_n,
             transition_velocity_m_s: quality_settings.transition_velocity_m_s,

@@ -488,6 +488,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             env_config: None,
             predictor: None,
             allow_changed_inputs: args.allow_changed_inputs,
+            as_trained: false,
         })
         .with_context(|| format!("evaluating grid point {}", point.name))?;
         outcomes.push((point, outcome));

@@ -9,7 +9,9 @@ use gait_env::rollout::run_episodes;
 use gait_env::{GaitEnv, ObsLayout};
 
 use super::env_check::{DEFAULT_ENV_CONFIG, baseline_policy, load_spec, spec_with_predictor};
-use crate::policy::{CheckpointPolicy, TrainedRun, env_obs, run_environment};
+use crate::policy::{
+    CheckpointPolicy, TrainedRun, env_obs, evaluation_environment, run_environment,
+};
 
 /// Flags of `tfa record`.
 #[derive(clap::Args)]
@@ -46,6 +48,10 @@ pub struct RecordArgs {
     /// Go on although the trained run's model or imitation file changed since training.
     #[arg(long)]
     pub allow_changed_inputs: bool,
+    /// With a trained run: record in its training environment exactly (random starts, early
+    /// termination, slip penalty as trained); default: the common evaluation protocol, as `tfa eval`.
+    #[arg(long)]
+    pub as_trained: bool,
 }
 
 /// Records the episodes.
@@ -89,6 +95,9 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         Some(run) => {
             let mut config =
                 run_environment(run, args.config.as_deref(), args.allow_changed_inputs)?;
+            if !args.as_trained {
+                config = evaluation_environment(config);
+            }
             if let Some(obs) = obs {
                 config.obs = obs;
             }
