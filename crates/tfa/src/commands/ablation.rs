@@ -8,7 +8,7 @@
 //! - range ratios: P95 − P5 span of hip, knee and ankle angle over the reference's, per leg;
 //! - steps: observed heel strikes right/left; step imbalance |R − L| / max(R, L);
 //! - TS: mean trend symmetry of the model's mean cycles against the imitation's (Table 4.7 rows,
-//!   both legs; 0 = same shape — shape only, see docs/gait_quality.md);
+//!   both legs; 0 = same shape — shape only, see `gait_analysis::quality`);
 //! - training wall time: Σ `time/iteration_s` of the run's `metrics.csv`, s.
 
 use std::path::Path;
