@@ -86,11 +86,12 @@ pub struct CollectSummary {
     pub first_failure: Option<String>,
 }
 
-/// The environment config used for collection: `config.collect.env_config` with `obs = reduced` and
-/// `random_start = true`.
+/// The environment config used for collection: `config.collect.env_config` with `obs = reduced`,
+/// no gait-phase input (the predictor's inputs are exactly the reduced 46) and `random_start = true`.
 pub fn collection_env_config(config: &PredictorConfig) -> Result<EnvConfig, PredictorError> {
     let mut env = EnvConfig::from_file(&config.collect.env_config)?;
     env.obs = ObsLayout::Reduced;
+    env.phase_input = false;
     env.episode.random_start = true;
     env.episode.start_noise_angle = config.collect.start_noise_angle;
     env.episode.start_noise_speed = config.collect.start_noise_speed;
@@ -251,4 +252,22 @@ pub fn collect(
         sim_failures,
         first_failure,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A walking environment file (with the gait-phase input) still collects the reduced 46 inputs.
+    #[test]
+    fn collection_drops_the_phase_input() {
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let mut config = PredictorConfig::thesis();
+        config.collect.env_config = repo.join("configs/walk_env.toml");
+        let env = collection_env_config(&config).unwrap();
+        assert!(!env.phase_input);
+        assert_eq!(env.obs, ObsLayout::Reduced);
+        assert!(env.episode.random_start);
+        assert_eq!(env.imitation, Path::new("data/AB06-walk.csv"));
+    }
 }
