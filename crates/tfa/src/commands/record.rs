@@ -1,5 +1,6 @@
 //! `tfa record`: run episodes under a policy and write an MCAP file for Foxglove (3-D scene + plot
-//! channel), optionally an OpenSim `.mot`, and the resolved config (`config.toml`) next to them.
+//! channel), optionally an OpenSim `.mot`, and the resolved environment config next to each
+//! (`<out>.config.toml`).
 
 use std::path::{Path, PathBuf};
 
@@ -22,8 +23,8 @@ pub struct RecordArgs {
     /// With a trained run: act with the most probable action instead of sampling (seeded by --seed).
     #[arg(long)]
     pub deterministic: bool,
-    /// Number of episodes to record.
-    #[arg(long, default_value_t = 1)]
+    /// Number of episodes to record, 1 to 10 000.
+    #[arg(long, default_value_t = 1, value_parser = crate::io::count::<1, 10_000>)]
     pub episodes: usize,
     /// Output MCAP file (`.mcap`).
     #[arg(long)]
@@ -65,12 +66,14 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         "--out {}: expected a .mcap file",
         args.out.display()
     );
+    crate::io::refuse_run_file(&args.out, "--out")?;
     if let Some(mot) = &args.mot {
         anyhow::ensure!(
             mot.extension().is_some_and(|e| e == "mot"),
             "--mot {}: expected a .mot file",
             mot.display()
         );
+        crate::io::refuse_run_file(mot, "--mot")?;
     }
     let run = match args.policy.as_str() {
         "zero" | "random" => None,
@@ -135,7 +138,11 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         },
     )?;
     let counts = recorder.finish(&env, args.mot.as_deref())?;
-    crate::io::write_atomic(&folder.join("config.toml"), &config_toml)?;
+    // Next to each output, never `config.toml` in its folder (which may be a run's own).
+    crate::io::write_atomic(&crate::io::config_path_for(&args.out), &config_toml)?;
+    if let Some(mot) = &args.mot {
+        crate::io::write_atomic(&crate::io::config_path_for(mot), &config_toml)?;
+    }
     println!(
         "recorded {} episode(s), {} steps: {} ({} scene + {} state messages){}",
         stats.episodes.len(),

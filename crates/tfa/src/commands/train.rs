@@ -22,7 +22,7 @@ use anyhow::{Context, bail};
 use ppo::{
     PolicyKind, PpoConfig, VecEnvironment,
     envs::{CartPole, Pendulum, SerialVecEnv},
-    run::{CONFIG_FILE, RunOptions, train_in_dir},
+    run::{CHECKPOINT_FILE, CONFIG_FILE, RunOptions, train_in_dir},
 };
 use serde::{Deserialize, Serialize};
 
@@ -61,6 +61,11 @@ pub enum InitKind {
     /// (gait environment, new runs only; docs/warm_start.md).
     StaticOpt,
 }
+
+/// The CartPole smoke-run configuration (CleanRL's CartPole budget).
+const CARTPOLE_TOML: &str = include_str!("../../../../configs/cartpole.toml");
+/// The Pendulum smoke-run configuration.
+const PENDULUM_TOML: &str = include_str!("../../../../configs/pendulum.toml");
 
 /// Time limit of CartPole-v1 episodes (Gymnasium's registration).
 const CARTPOLE_MAX_STEPS: u64 = 500;
@@ -102,6 +107,18 @@ impl TrainConfig {
     /// The thesis configuration (`configs/thesis.toml`, embedded).
     pub fn thesis() -> Self {
         toml::from_str(ppo::config::THESIS_TOML).expect("configs/thesis.toml parses (tested)")
+    }
+
+    /// The smoke-run defaults of a classic-control environment (`configs/cartpole.toml`,
+    /// `configs/pendulum.toml`, embedded), or the thesis configuration for the gait environment:
+    /// the base of `tfa train --env E` without `--config`.
+    pub fn defaults_for(env: EnvKind) -> Self {
+        let text = match env {
+            EnvKind::Gait => return Self::thesis(),
+            EnvKind::Cartpole => CARTPOLE_TOML,
+            EnvKind::Pendulum => PENDULUM_TOML,
+        };
+        toml::from_str(text).expect("configs/{cartpole,pendulum}.toml parse (tested)")
     }
 
     /// Reads a configuration file; errors name the file and the offending field.
@@ -165,11 +182,11 @@ pub struct TrainArgs {
     /// Units per hidden layer (thesis 228).
     #[arg(long)]
     pub hidden: Option<usize>,
-    /// Hidden layers (thesis 2).
-    #[arg(long)]
+    /// Hidden layers, 1 to 64 (thesis 2).
+    #[arg(long, value_parser = crate::io::count::<1, 64>)]
     pub layers: Option<usize>,
-    /// PPO iterations (thesis 700); with --resume, extends the run to this many.
-    #[arg(long)]
+    /// PPO iterations, 1 to 10 000 000 (thesis 700); with --resume, extends the run to this many.
+    #[arg(long, value_parser = crate::io::count::<1, 10_000_000>)]
     pub iterations: Option<usize>,
     /// Parallel environments (thesis 10).
     #[arg(long)]
@@ -216,15 +233,24 @@ fn parse_policy(s: &str) -> Result<PolicyKind, String> {
 /// The base configuration with the flags applied.
 fn resolve(args: &TrainArgs) -> anyhow::Result<(TrainConfig, PathBuf, bool)> {
     let (mut config, dir, resume) = match (&args.resume, &args.out) {
-        (Some(dir), _) => (
-            TrainConfig::load(&dir.join(CONFIG_FILE))?,
-            dir.clone(),
-            true,
-        ),
+        (Some(dir), _) => {
+            if !dir.join(CONFIG_FILE).is_file() {
+                bail!(
+                    "--resume {}: not a training run (no {CONFIG_FILE}); start one with `tfa train --out {}`",
+                    dir.display(),
+                    dir.display()
+                );
+            }
+            (
+                TrainConfig::load(&dir.join(CONFIG_FILE))?,
+                dir.clone(),
+                true,
+            )
+        }
         (None, Some(out)) => {
             let mut base = match &args.config {
                 Some(path) => TrainConfig::load(path)?,
-                None => TrainConfig::thesis(),
+                None => TrainConfig::defaults_for(args.env.unwrap_or(EnvKind::Gait)),
             };
             if let Some(path) = &args.env_config {
                 (base.env_config, base.environment) = (Some(path.clone()), None);
@@ -347,9 +373,50 @@ fn resume_environment(
     Ok(())
 }
 
-/// The environment named by the configuration.
+/// The environment named by the configuration, once the memory the run needs is known to be
+/// available: a one-environment probe gives the observation and action sizes, and the estimate
+/// ([`PpoConfig::memory_estimate`] plus [`EnvKind::bytes_per_env`] per environment) is checked
+/// before the environments and networks are allocated and before anything is written.
 fn make_env(config: &TrainConfig) -> anyhow::Result<Box<dyn VecEnvironment>> {
     let n = config.ppo.num_envs;
+    let probe = build_env(config, 1)?;
+    let p = &config.ppo;
+    let trainer = p.memory_estimate(probe.obs_dim(), probe.action_space().dim());
+    let envs = n as u128 * config.env.bytes_per_env();
+    crate::io::check_memory(
+        trainer + envs,
+        &format!(
+            "training (networks and buffers {}: hidden_width {} × hidden_layers {}, num_envs {} × num_steps {}; {n} environments {})",
+            crate::io::format_bytes(trainer),
+            p.hidden_width,
+            p.hidden_layers,
+            p.num_envs,
+            p.num_steps,
+            crate::io::format_bytes(envs)
+        ),
+        "reduce --hidden, --layers, --workers or --steps",
+    )?;
+    if n == 1 {
+        return Ok(probe);
+    }
+    drop(probe);
+    build_env(config, n)
+}
+
+impl EnvKind {
+    /// Memory of one environment (bytes), for [`make_env`]'s estimate: measured peak resident
+    /// memory per added environment (`/usr/bin/time -v tfa train --workers 2` vs `202`: 63 KB
+    /// for the gait environment, 1 KB for CartPole), rounded up four-fold.
+    fn bytes_per_env(self) -> u128 {
+        match self {
+            EnvKind::Gait => 256 << 10,
+            EnvKind::Cartpole | EnvKind::Pendulum => 4 << 10,
+        }
+    }
+}
+
+/// `n` environments of the configuration's kind.
+fn build_env(config: &TrainConfig, n: usize) -> anyhow::Result<Box<dyn VecEnvironment>> {
     Ok(match config.env {
         EnvKind::Gait => Box::new(GaitAdapter::new(
             config.environment.clone().unwrap_or_else(|| {
@@ -502,19 +569,40 @@ pub fn train_env(
             config.obs,
             config.ppo.categories
         ),
+        stop: Some(crate::signals::stop_on_signal()),
     };
     let fmt = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.1}"));
+    // Under nohup or a cluster job the bar hides itself: print the same figures as plain lines.
+    let plain = !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let started = std::time::Instant::now();
+    let mut first = None;
     let (trainer, history) = train_in_dir(&config.ppo, env.as_mut(), &options, &mut |m| {
-        bar.set_position(m.iteration);
-        bar.set_message(format!(
+        let figures = format!(
             "| {:.0} steps/s | return {} | length {}",
             m.sps,
             fmt(m.episodic_return),
             fmt(m.episodic_length)
-        ));
+        );
+        bar.set_position(m.iteration);
+        if plain {
+            let done_here = m.iteration + 1 - *first.get_or_insert(m.iteration);
+            eprintln!(
+                "{}",
+                progress_line(m.iteration, total, &figures, started.elapsed(), done_here)
+            );
+        }
+        bar.set_message(figures);
     })
     .with_context(|| format!("training in {}", dir.display()))?;
     bar.finish();
+    if trainer.iteration < total {
+        bail!(
+            "{}: stopped by a signal at iteration {} of {total} ({CHECKPOINT_FILE} written); continue with `tfa train --resume {}`",
+            dir.display(),
+            trainer.iteration,
+            dir.display()
+        );
+    }
     let last = history.iter().rev().find_map(|m| m.episodic_return);
     println!(
         "{}: {} iterations, {} steps, last mean episodic return {} (metrics.csv, checkpoint.bin, learning_curve.png)",
@@ -524,6 +612,28 @@ pub fn train_env(
         fmt(last)
     );
     Ok(())
+}
+
+/// Refuses `--out DIR` for a new run when DIR holds a run's files (nothing is written): a new
+/// run would replace its metrics and configuration.
+fn refuse_existing_run(dir: &Path) -> anyhow::Result<()> {
+    let found = crate::io::run_files_in(dir);
+    if found.is_empty() {
+        return Ok(());
+    }
+    let what = if found.contains(&CONFIG_FILE) {
+        format!(
+            "continue it with `tfa train --resume {}`, or choose another --out",
+            dir.display()
+        )
+    } else {
+        "choose another --out (or remove the folder to start over)".to_string()
+    };
+    bail!(
+        "--out {}: already holds a run ({}); {what}",
+        dir.display(),
+        found.join(", ")
+    )
 }
 
 /// Trains a new run in `dir` from a configuration built in code (`tfa experiment`'s points): its
@@ -540,9 +650,41 @@ pub fn train_new(mut config: TrainConfig, dir: &Path) -> anyhow::Result<()> {
     train_env(&config, env, dir, false)
 }
 
+/// One plain progress line (stderr not a terminal): `iteration i/n`, the bar's figures, elapsed
+/// time and the remaining time at the pace of the `done_here` iterations of this process.
+fn progress_line(
+    iteration: u64,
+    total: u64,
+    figures: &str,
+    elapsed: std::time::Duration,
+    done_here: u64,
+) -> String {
+    let hms = |s: f64| {
+        let s = s.max(0.0).round() as u64;
+        format!("{:02}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+    };
+    let per = elapsed.as_secs_f64() / done_here.max(1) as f64;
+    format!(
+        "iteration {iteration}/{total} {figures} [{}, eta {}]",
+        hms(elapsed.as_secs_f64()),
+        hms(per * total.saturating_sub(iteration) as f64)
+    )
+}
+
 /// Runs `tfa train`.
 pub fn run(args: TrainArgs) -> anyhow::Result<()> {
-    let (mut config, dir, resume) = resolve(&args)?;
+    let (mut config, dir, mut resume) = resolve(&args)?;
+    if resume && !dir.join(CHECKPOINT_FILE).is_file() {
+        // Killed during its first iteration (every later one is checkpointed or re-run from the
+        // last checkpoint anyway): nothing to lose, so start it over with its own configuration.
+        eprintln!(
+            "tfa: note: {} has no {CHECKPOINT_FILE} yet (stopped during its first iteration): training it from iteration 0 with its {CONFIG_FILE}",
+            dir.display()
+        );
+        resume = false;
+    } else if !resume {
+        refuse_existing_run(&dir)?;
+    }
     if !resume {
         record_checksums(&mut config)?;
     }
@@ -620,6 +762,27 @@ mod tests {
         assert_eq!(c.ppo, PpoConfig::default());
         let text = toml::to_string(&c).unwrap();
         assert_eq!(toml::from_str::<TrainConfig>(&text).unwrap(), c);
+    }
+
+    #[test]
+    fn classic_control_defaults_are_small() {
+        for env in [EnvKind::Cartpole, EnvKind::Pendulum] {
+            let c = TrainConfig::defaults_for(env);
+            assert_eq!(c.env, env);
+            c.ppo.validate().unwrap();
+            let steps = c.ppo.batch_size() * c.ppo.iterations;
+            assert!(steps <= 500_000, "{env:?}: {steps} steps");
+        }
+        let c = TrainConfig::defaults_for(EnvKind::Cartpole);
+        // CleanRL's CartPole budget: 4 × 128 × 976 ≈ 500 k steps.
+        assert_eq!(
+            (c.ppo.num_envs, c.ppo.num_steps, c.ppo.iterations),
+            (4, 128, 976)
+        );
+        assert_eq!(
+            TrainConfig::defaults_for(EnvKind::Gait),
+            TrainConfig::thesis()
+        );
     }
 
     #[test]
