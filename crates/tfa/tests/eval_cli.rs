@@ -229,7 +229,7 @@ fn record_with_a_trained_run_writes_mcap() {
     assert!(stdout.contains("recorded 1 episode(s)"), "{stdout}");
     let bytes = std::fs::read(&out).unwrap();
     assert!(bytes.starts_with(b"\x89MCAP0\r\n"), "not an MCAP file");
-    assert!(out.with_file_name("config.toml").is_file());
+    assert!(PathBuf::from(format!("{}.config.toml", out.display())).is_file());
     // The checkpoint file itself works too.
     let ckpt = trained_run().join("checkpoint.bin");
     ok(&[
@@ -250,14 +250,16 @@ fn bad_input_is_a_one_line_error() {
         err.contains("no-such-run") && err.contains("no checkpoint"),
         "{err}"
     );
-    let err = one_line_error(&[
+    // `--episodes 0` is refused by the argument parser (a usage error, exit code 2).
+    let out = tfa(&[
         "eval",
         "--run",
         trained_run().to_str().unwrap(),
         "--episodes",
         "0",
     ]);
-    assert!(err.contains("--episodes 0"), "{err}");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("'--episodes <EPISODES>'"));
     // A policy trained on the complete observation cannot act on the reduced one.
     let mcap = scratch().join("mismatch.mcap");
     let err = one_line_error(&[
