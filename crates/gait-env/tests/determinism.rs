@@ -1,5 +1,5 @@
-//! The same seed gives bit-identical VecEnv rollouts with 1 and with 2 threads (auto-reset and random
-//! starts included).
+//! The same seed gives bit-identical VecEnv rollouts with 1 and with 2 threads (auto-reset, random
+//! starts and the other walking levers — phase input, early termination, slip penalty — included).
 
 mod common;
 
@@ -14,6 +14,9 @@ fn rollout(
     let spec = common::spec_with(|c| {
         c.episode.random_start = true;
         c.episode.max_episode_steps = 12;
+        c.phase_input = true;
+        c.episode.max_pose_error = Some(0.3);
+        c.reward.slip_weight = 0.2;
     });
     let mut venv = VecEnv::new(spec.clone(), 3, Some(threads)).unwrap();
     let mut obs_log = venv.reset(seed).unwrap().to_vec();
