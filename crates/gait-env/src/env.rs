@@ -157,8 +157,8 @@ pub struct EnvSpec {
     phase: Option<GaitPhase>,
     /// Coordinates of the pose RMS (unlocked, rotational, not of the pelvis joint).
     pose_coordinates: Vec<usize>,
-    /// Model index of `pelvis_tilt`.
-    pelvis_tilt: usize,
+    /// Model index of `pelvis_tilt` (required only by the early-termination bounds).
+    pelvis_tilt: Option<usize>,
 }
 
 impl std::fmt::Debug for EnvSpec {
@@ -202,19 +202,17 @@ impl EnvSpec {
             None
         };
         let pose_coordinates = pose_coordinates(&model);
-        let pelvis_tilt =
-            model
-                .coordinate_index("pelvis_tilt")
-                .ok_or_else(|| EnvError::MissingModelPart {
-                    model: model.name.clone(),
-                    kind: "coordinate",
-                    name: "pelvis_tilt".into(),
-                })?;
+        let pelvis_tilt = model.coordinate_index("pelvis_tilt");
         if config.episode.pose_termination() {
+            let tilt = pelvis_tilt.ok_or_else(|| EnvError::MissingModelPart {
+                model: model.name.clone(),
+                kind: "coordinate",
+                name: "pelvis_tilt".into(),
+            })?;
             let motion = imitation.motion();
             if let Some(&c) = pose_coordinates
                 .iter()
-                .chain([&pelvis_tilt])
+                .chain([&tilt])
                 .find(|&&c| motion.defaulted.contains(&model.coordinates[c].name))
             {
                 return Err(EnvError::Imitation {
@@ -319,9 +317,14 @@ impl EnvSpec {
         self.phase.as_ref()
     }
 
-    /// The pose deviation of coordinates `q` from imitation `frame`: (RMS over the unlocked rotational
-    /// non-pelvis coordinates, rad; |pelvis height error|, m; |pelvis tilt error|, rad). `origin` does
-    /// not enter: only heights and angles are compared.
+    /// The pose deviation of coordinates `q` (model order, all of them) from imitation `frame`: (RMS
+    /// over the unlocked rotational non-pelvis coordinates, rad; |pelvis height error|, m; |pelvis
+    /// tilt error|, rad, 0 for a model without `pelvis_tilt`). `origin` does not enter: only heights
+    /// and angles are compared.
+    ///
+    /// # Panics
+    /// If `q` is shorter than the model's coordinates or `frame` is past the data (programming
+    /// errors).
     pub fn pose_error(&self, q: &[f64], frame: usize) -> (f64, f64, f64) {
         let reference = self.imitation.coordinates(frame);
         let n = self.pose_coordinates.len().max(1) as f64;
@@ -333,12 +336,11 @@ impl EnvSpec {
             / n)
             .sqrt();
         let ty = self.imitation.pelvis_indices()[1];
-        let tilt = self.pelvis_tilt;
-        (
-            joint_rms,
-            (q[ty] - reference[ty]).abs(),
-            (q[tilt] - reference[tilt]).abs(),
-        )
+        // A model without `pelvis_tilt` cannot have the bounds switched on (refused in `new`).
+        let tilt = self
+            .pelvis_tilt
+            .map_or(0.0, |c| (q[c] - reference[c]).abs());
+        (joint_rms, (q[ty] - reference[ty]).abs(), tilt)
     }
 
     /// Action length (17: the simulator's controls).
