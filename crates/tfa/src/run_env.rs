@@ -7,8 +7,8 @@
 //! `tfa eval`, `tfa record --policy <run>` and `tfa train --resume` rebuild that environment and
 //! refuse to go on when one of those files changed since training, unless `--allow-changed-inputs`.
 //!
-//! Checksums are FNV-1a 64 ([`nn::fnv1a64`]) of the file bytes, written `fnv1a64:<16 hex digits>`:
-//! they detect an edited or replaced file, not tampering.
+//! Checksums are SHA-256 of the file bytes, written `sha256:<64 hex digits>` (what `sha256sum`
+//! prints, so a user can check a file by hand).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -25,7 +25,7 @@ pub struct EnvInputs {
     /// experiment grid); absent: the built-in `configs/env.toml`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub source: Option<PathBuf>,
-    /// `fnv1a64:<hex>` of every file the environment reads, keyed by its path.
+    /// `sha256:<hex>` of every file the environment reads, keyed by its path.
     pub checksums: BTreeMap<String, String>,
 }
 
@@ -66,19 +66,25 @@ pub fn input_files(env: &EnvConfig) -> Vec<PathBuf> {
     let mut files = if is_osim {
         vec![model.clone()]
     } else {
+        let stem = musculo::Model::stem(model);
         ["urdf", "toml"]
             .iter()
-            .map(|ext| PathBuf::from(format!("{}.{ext}", model.display())))
+            .map(|ext| PathBuf::from(format!("{}.{ext}", stem.display())))
             .collect()
     };
     files.push(env.imitation.clone());
     files
 }
 
-/// `fnv1a64:<16 hex digits>` of the file's bytes.
+/// `sha256:<64 hex digits>` of the file's bytes.
 pub fn file_checksum(path: &Path) -> anyhow::Result<String> {
+    use sha2::Digest as _;
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    Ok(format!("fnv1a64:{:016x}", nn::fnv1a64(&bytes)))
+    let hex: String = sha2::Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    Ok(format!("sha256:{hex}"))
 }
 
 /// Refuses (or, with `allow`, warns) when a file the run's environment reads changed since

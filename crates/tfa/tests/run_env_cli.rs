@@ -1,8 +1,8 @@
 //! Issue 15 part 12: a run records the environment it was trained with. `tfa train --env-config`
 //! (or the training config's `env_config`) stores the resolved `[environment]` and the checksums of
 //! its files; `tfa eval`, `tfa record --policy` and `tfa train --resume` use it and refuse a changed
-//! imitation file unless `--allow-changed-inputs`; `--env-config` on eval overrides it with a note;
-//! a run without a stored environment gets the built-in one with a note; `tfa experiment` points
+//! imitation file unless `--allow-changed-inputs` (so does `tfa export-policy`); `--env-config` on
+//! eval overrides it with a note; a run without a stored environment gets the built-in one with a note; `tfa experiment` points
 //! differ by `[[grid.env]]` variants. Tiny runs (1 iteration, 2 workers × 32 steps).
 
 use std::path::{Path, PathBuf};
@@ -100,7 +100,7 @@ fn run_stores_its_environment_and_refuses_changed_inputs() {
         sums[imitation.to_str().unwrap()]
             .as_str()
             .unwrap()
-            .starts_with("fnv1a64:")
+            .starts_with("sha256:")
     );
 
     // Eval uses the stored environment: its episodes are cut at 321 steps at most.
@@ -130,7 +130,27 @@ fn run_stores_its_environment_and_refuses_changed_inputs() {
     let text = std::fs::read_to_string(out_over.join("config.toml")).unwrap();
     assert!(text.contains("max_episode_steps = 1050"), "{text}");
 
-    // The imitation file changes: eval, record and resume refuse, naming the file.
+    // export-policy records the stored environment too (its imitation file and episode length).
+    let json = dir.join("policy.json");
+    ok(&[
+        "export-policy",
+        "--run",
+        run.to_str().unwrap(),
+        "--out",
+        json.to_str().unwrap(),
+    ]);
+    let export: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(
+        export["environment"]["imitation"]["path"].as_str(),
+        imitation.to_str()
+    );
+    assert_eq!(
+        export["environment"]["max_episode_steps"].as_u64(),
+        Some(321)
+    );
+
+    // The imitation file changes: eval, record, export and resume refuse, naming the file.
     let mut data = std::fs::read_to_string(&imitation).unwrap();
     data = data.replacen('0', "1", 1);
     std::fs::write(&imitation, data).unwrap();
@@ -149,7 +169,14 @@ fn run_stores_its_environment_and_refuses_changed_inputs() {
         "--iterations",
         "2",
     ];
-    for args in [&eval[..], &record[..], &resume[..]] {
+    let export = [
+        "export-policy",
+        "--run",
+        run.to_str().unwrap(),
+        "--out",
+        json.to_str().unwrap(),
+    ];
+    for args in [&eval[..], &record[..], &resume[..], &export[..]] {
         let e = fails(args);
         assert!(
             e.contains("changed since training")
