@@ -294,3 +294,21 @@ fn walking_reference_has_a_phase() {
         "{strikes:?}"
     );
 }
+
+/// The per-step CSV of a phase environment names the two phase values after the layout's.
+#[test]
+fn steps_csv_names_the_phase_columns() {
+    let spec = common::spec_with(|c| c.phase_input = true);
+    let mut env = GaitEnv::new(spec, 0);
+    env.reset().unwrap();
+    let mut csv = gait_env::record::StepsCsv::new(&env);
+    csv.push(&env, 0, None);
+    let o = env.step(&[0.1; 17]).unwrap();
+    csv.push(&env, 0, Some(&o));
+    let lines: Vec<&str> = csv.text().lines().collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert!(header.ends_with(&["obs_gait_phase_sin", "obs_gait_phase_cos"]));
+    for row in &lines[1..] {
+        assert_eq!(row.split(',').count(), header.len(), "{row}");
+    }
+}

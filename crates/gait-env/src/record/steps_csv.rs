@@ -86,10 +86,9 @@ impl StepsCsv {
                 .iter()
                 .map(|a| format!("{}_activation", a.name)),
         );
+        // The environment's names: the layout's, then the gait phase with `phase_input`.
         columns.extend(
-            spec.config()
-                .obs
-                .names()
+            spec.obs_names()
                 .into_iter()
                 .map(|(n, _)| format!("obs_{n}")),
         );

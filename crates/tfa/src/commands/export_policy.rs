@@ -239,9 +239,9 @@ pub fn run(args: ExportPolicyArgs) -> anyhow::Result<()> {
         observation: ObservationInfo {
             layout: config.obs.to_string(),
             length: spec.obs_len(),
-            entries: config
-                .obs
-                .names()
+            // The environment's names: the layout's, then the gait phase with `phase_input`.
+            entries: spec
+                .obs_names()
                 .into_iter()
                 .enumerate()
                 .map(|(index, (name, unit))| ObsEntry { index, name, unit })
