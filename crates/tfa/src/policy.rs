@@ -85,15 +85,36 @@ pub fn env_obs(obs: ObsLayout) -> gait_env::ObsLayout {
 /// or imitation file changed since training, unless `allow_changed_inputs`; the built-in
 /// `configs/env.toml` for a run from before environments were stored, with a note), or
 /// `env_config` when given (with a note that it overrides the run's). Its `obs` is the run's. An
-/// `augmented` run needs its muscle predictor (`predictor`).
+/// `augmented` run needs its muscle predictor (`predictor`). Unless `as_trained`, under the
+/// evaluation protocol ([`evaluation_environment`]).
 pub fn run_env_spec(
     run: &TrainedRun,
     env_config: Option<&Path>,
     predictor: Option<Arc<dyn MusclePredictor>>,
     allow_changed_inputs: bool,
+    as_trained: bool,
 ) -> anyhow::Result<Arc<EnvSpec>> {
     let config = run_environment(run, env_config, allow_changed_inputs)?;
+    let config = if as_trained {
+        config
+    } else {
+        evaluation_environment(config)
+    };
     EnvSpec::load(config, predictor).context("loading the gait environment")
+}
+
+/// `config` under the evaluation protocol ([`EnvConfig::evaluation`]: frame-0 starts, no early
+/// termination, no slip penalty), with a note on stderr when that changes it (a run trained with
+/// the walking levers).
+pub fn evaluation_environment(config: EnvConfig) -> EnvConfig {
+    let evaluation = config.evaluation();
+    if evaluation != config {
+        eprintln!(
+            "tfa: note: evaluating under the common protocol (episodes from frame 0, no early \
+             termination, no slip penalty; --as-trained for the training environment)"
+        );
+    }
+    evaluation
 }
 
 /// The environment configuration [`run_env_spec`] builds the environment from.
@@ -124,6 +145,26 @@ pub fn run_environment(
     Ok(config)
 }
 
+/// Why a checkpoint taking `policy_obs` observation values cannot act in `spec`, in one line; names
+/// the gait-phase input when it is the difference (`phase_input`, 2 values after the layout's).
+pub fn obs_mismatch(checkpoint: &Path, policy_obs: usize, spec: &EnvSpec) -> String {
+    let hint = if policy_obs == spec.obs_len() + gait_env::N_PHASE {
+        "; the policy was trained with the gait-phase input: evaluate it with an environment \
+         config that sets `phase_input = true`"
+    } else if policy_obs + gait_env::N_PHASE == spec.obs_len() {
+        "; the policy was trained without the gait-phase input: evaluate it with an environment \
+         config without `phase_input`"
+    } else {
+        ""
+    };
+    format!(
+        "{}: the policy takes {policy_obs} observation values, the environment ({}) gives {}{hint}",
+        checkpoint.display(),
+        spec.obs_description(),
+        spec.obs_len()
+    )
+}
+
 /// A PPO checkpoint acting in the gait environment.
 #[derive(Debug)]
 pub struct CheckpointPolicy {
@@ -145,13 +186,7 @@ impl CheckpointPolicy {
         let space = ppo::ActionSpace::new(spec.control_ranges()).context("gait control ranges")?;
         let inner = InferencePolicy::load(checkpoint, space)?;
         if inner.obs_dim() != spec.obs_len() {
-            bail!(
-                "{}: the policy takes {} observation values, the environment ({} observation) gives {}",
-                checkpoint.display(),
-                inner.obs_dim(),
-                spec.config().obs,
-                spec.obs_len()
-            );
+            bail!("{}", obs_mismatch(checkpoint, inner.obs_dim(), spec));
         }
         Ok(CheckpointPolicy {
             raw: vec![0.0; inner.obs_dim()],

@@ -39,6 +39,21 @@ fn ok(args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
+/// The error line of a failing command whose other stderr lines are notes (`tfa: note: …`), e.g.
+/// about an `--env-config` overriding the run's stored environment.
+fn error_after_notes(args: &[&str]) -> String {
+    let out = tfa(args);
+    assert_eq!(out.status.code(), Some(1), "tfa {args:?} should fail");
+    let err = String::from_utf8_lossy(&out.stderr).trim_end().to_string();
+    let (notes, last) = err.rsplit_once('\n').unwrap_or(("", err.as_str()));
+    assert!(notes.lines().all(|l| l.starts_with("tfa: note: ")), "{err}");
+    assert!(
+        last.starts_with("tfa: ") && !last.starts_with("tfa: note:"),
+        "{err}"
+    );
+    last.to_string()
+}
+
 fn one_line_error(args: &[&str]) -> String {
     let out = tfa(args);
     assert_eq!(out.status.code(), Some(1), "tfa {args:?} should fail");
@@ -258,6 +273,110 @@ fn bad_input_is_a_one_line_error() {
     ]);
     assert!(
         err.contains("checkpoint.bin") && err.contains("takes 91") && err.contains("gives 46"),
+        "{err}"
+    );
+    // A policy trained without the gait-phase input refuses an environment with it, and says so.
+    let phased = scratch().join("env_phase.toml");
+    let thesis = read(&repo().join("configs/env.toml"));
+    std::fs::write(
+        &phased,
+        thesis.replace(
+            "obs = \"complete\"",
+            "obs = \"complete\"\nphase_input = true",
+        ),
+    )
+    .unwrap();
+    let err = error_after_notes(&[
+        "eval",
+        "--run",
+        trained_run().to_str().unwrap(),
+        "--env-config",
+        phased.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("takes 91")
+            && err.contains("(complete observation + gait phase) gives 93")
+            && err.contains("without the gait-phase input"),
+        "{err}"
+    );
+    // The walking configuration's policy (gait-phase input, early termination): trains, evaluates
+    // in its stored environment (episodes can end by the pose bound), and refuses the thesis one.
+    let walk = scratch().join("walk");
+    ok(&[
+        "train",
+        "--config",
+        "configs/walk.toml",
+        "--out",
+        walk.to_str().unwrap(),
+        "--workers",
+        "2",
+        "--steps",
+        "64",
+        "--minibatch",
+        "64",
+        "--iterations",
+        "2",
+        "--hidden",
+        "16",
+    ]);
+    let stored = read(&walk.join("config.toml"));
+    assert!(stored.contains("phase_input = true"), "{stored}");
+    let out = walk.join("eval-walk");
+    ok(&[
+        "eval",
+        "--run",
+        walk.to_str().unwrap(),
+        "--episodes",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // Under the common protocol every episode starts at frame 0 and no pose bound ends it; as
+    // trained, the pose bound ends episodes and starts are drawn.
+    let episodes = read(&out.join("episodes.csv"));
+    assert!(!episodes.contains("terminated:pose_error"), "{episodes}");
+    assert!(
+        episodes
+            .lines()
+            .skip(1)
+            .all(|l| l.split(',').nth(2) == Some("0")),
+        "{episodes}"
+    );
+    // The evaluated environment ([env], after the run's training config) is the protocol's.
+    let evaluated = read(&out.join("config.toml"));
+    let (_, env) = evaluated.split_once("\n[env]").expect("[env] table");
+    assert!(
+        env.contains("random_start = false") && !env.contains("max_pose_error"),
+        "{env}"
+    );
+    assert!(env.contains("phase_input = true"), "{env}");
+    let out = walk.join("eval-as-trained");
+    ok(&[
+        "eval",
+        "--run",
+        walk.to_str().unwrap(),
+        "--episodes",
+        "3",
+        "--as-trained",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let episodes = read(&out.join("episodes.csv"));
+    assert!(episodes.contains("terminated:pose_error"), "{episodes}");
+    let evaluated = read(&out.join("config.toml"));
+    let (_, env) = evaluated.split_once("\n[env]").expect("[env] table");
+    assert!(env.contains("max_pose_error = 0.5"), "{env}");
+    let err = error_after_notes(&[
+        "eval",
+        "--run",
+        walk.to_str().unwrap(),
+        "--env-config",
+        "configs/env.toml",
+    ]);
+    assert!(
+        err.contains("takes 93")
+            && err.contains("(complete observation) gives 91")
+            && err.contains("trained with the gait-phase input"),
         "{err}"
     );
     // A classic-control run cannot drive the gait environment.

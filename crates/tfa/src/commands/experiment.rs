@@ -46,8 +46,11 @@
 //! Each point's run stores its resolved environment (`tfa train`, [`crate::run_env`]).
 //!
 //! Outputs in `<root>/<name>/`: `config.toml` (the resolved grid), `experiment.{md,csv}` (point, obs,
-//! categories, hidden, seed, mean ± sd return and length, cycles, mean RMSEs of Tables 4.6/4.7) and,
-//! when points have gait cycles, `overlay.png` (Fig. 4.7) and `symmetry_*_all.{md,csv}`.
+//! categories, hidden, seed, mean ± sd return and length, cycles, mean RMSEs of Tables 4.6/4.7, then
+//! the gait-quality columns of [`super::ablation`]: slip median, range ratios per leg, steps and
+//! their imbalance, TS, training wall time), `experiment_seeds.{md,csv}` (the same per configuration,
+//! mean ± sd over its seeds) and, when points have gait cycles, `overlay.png` (Fig. 4.7) and
+//! `symmetry_*_all.{md,csv}`.
 
 use std::path::{Path, PathBuf};
 
@@ -57,6 +60,7 @@ use ppo::inference::checkpoint_progress;
 use ppo::run::{CHECKPOINT_FILE, CONFIG_FILE};
 use serde::{Deserialize, Serialize};
 
+use super::ablation::{self, QualityColumns, SeedRow};
 use super::eval::{EvalArgs, EvalOutcome, evaluate};
 use super::train::{ObsLayout, TrainArgs, TrainConfig};
 use crate::io::write_atomic;
@@ -483,6 +487,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             env_config: None,
             predictor: None,
             allow_changed_inputs: args.allow_changed_inputs,
+            as_trained: false,
         })
         .with_context(|| format!("evaluating grid point {}", point.name))?;
         outcomes.push((point, outcome));
@@ -539,19 +544,35 @@ fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Resul
         "# Experiment results\n\nOne row per grid point: `tfa eval` of the final checkpoint (mean ± sample sd \
          over the episodes). Cycles: complete gait cycles per foot (right/left). RMSE L–R: mean over hip, \
          knee and ankle of the left-vs-right RMSE (Table 4.6, deg); RMSE model–imitation: mean over both \
-         legs' joints (Table 4.7, deg); `-` when a foot had no complete cycle.\n\n\
-         | point | obs | categories | hidden | seed | iterations | episodes | return | length (steps) | cycles | RMSE L–R (deg) | RMSE model–imitation (deg) |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         legs' joints (Table 4.7, deg); `-` when a foot had no complete cycle. Gait quality (pooled over \
+         the episodes; `tfa eval`'s gait_quality.md): slip median of the loaded contact spheres, range \
+         ratios (P95 − P5 span over the reference's), heel strikes and their imbalance |R − L| / max, TS \
+         (mean trend symmetry of Table 4.7, shape only), training wall time.\n\n\
+         | point | obs | categories | hidden | seed | iterations | episodes | return | length (steps) | cycles | RMSE L–R (deg) | RMSE model–imitation (deg) | ",
     );
+    md += &ablation::MD_COLUMNS.join(" | ");
+    md += " |\n|---|---|---|---|---|---|---|---|---|---|---|---|";
+    md += &"---|".repeat(ablation::MD_COLUMNS.len());
+    md.push('\n');
     let mut csv = String::from(
         "point,obs,categories,hidden,seed,iterations,episodes,return_mean,return_sd,length_mean,length_sd,\
-         cycles_right,cycles_left,rmse_left_right_deg,rmse_model_imitation_deg\n",
+         cycles_right,cycles_left,rmse_left_right_deg,rmse_model_imitation_deg,",
     );
+    csv += ablation::CSV_COLUMNS;
+    csv.push('\n');
+    let mut seed_rows = Vec::new();
     for (p, o) in outcomes {
         let c = &p.config;
         let (lr, mi) = mean_rmses(o);
+        let quality = QualityColumns::of(o, &dir.join(&p.name), c.ppo.iterations as u64);
+        seed_rows.push(SeedRow {
+            point: &p.name,
+            length: o.lengths.mean,
+            episode_return: o.returns.mean,
+            quality,
+        });
         md += &format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:.3} ± {:.3} | {:.1} ± {:.1} | {}/{} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.3} ± {:.3} | {:.1} ± {:.1} | {}/{} | {} | {} | {} |\n",
             p.name,
             obs_name(c.obs),
             c.ppo.categories,
@@ -566,10 +587,11 @@ fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Resul
             o.cycles[0],
             o.cycles[1],
             opt(lr, 2),
-            opt(mi, 2)
+            opt(mi, 2),
+            quality.markdown()
         );
         csv += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             p.name,
             obs_name(c.obs),
             c.ppo.categories,
@@ -584,7 +606,8 @@ fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Resul
             o.cycles[0],
             o.cycles[1],
             lr.map_or(String::new(), |x| x.to_string()),
-            mi.map_or(String::new(), |x| x.to_string())
+            mi.map_or(String::new(), |x| x.to_string()),
+            quality.csv()
         );
     }
     if outcomes.iter().all(|(_, o)| o.report.is_none()) {
@@ -594,7 +617,14 @@ fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Resul
     let (md_path, csv_path) = (dir.join("experiment.md"), dir.join("experiment.csv"));
     write_atomic(&md_path, &md)?;
     write_atomic(&csv_path, &csv)?;
-    Ok(vec![md_path, csv_path])
+    let (seeds_md, seeds_csv) = ablation::seeds_table(&seed_rows);
+    let (seeds_md_path, seeds_csv_path) = (
+        dir.join("experiment_seeds.md"),
+        dir.join("experiment_seeds.csv"),
+    );
+    write_atomic(&seeds_md_path, &seeds_md)?;
+    write_atomic(&seeds_csv_path, &seeds_csv)?;
+    Ok(vec![md_path, csv_path, seeds_md_path, seeds_csv_path])
 }
 
 #[cfg(test)]
@@ -642,6 +672,67 @@ mod tests {
         assert_eq!(p[8].name, "augmented-k5-h228-s1");
         let (s, p) = count("smoke.toml");
         assert!(p.len() >= 2 && s.eval.episodes <= 5);
+    }
+
+    /// The walking ablation (docs/walking.md): the thesis environment, then the AB06 reference, then
+    /// one lever more per row, the last row being configs/walk_env.toml; 3 seeds, 700 iterations.
+    #[test]
+    fn walking_ablation_adds_one_lever_per_row() {
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let s = ExperimentSpec::load(&repo.join("configs/walking_ablation.toml")).unwrap();
+        assert_eq!(s.grid.seeds, [1, 2, 3]);
+        assert_eq!(s.train.iterations, Some(700));
+        assert_eq!(s.eval.episodes, 50);
+        let base = TrainConfig::thesis();
+        // Paths in the grid are relative to the repository root (tests run in the crate folder).
+        let envs: Vec<(String, gait_env::EnvConfig)> = s
+            .grid
+            .env
+            .iter()
+            .map(|v| {
+                let mut v = v.clone();
+                v.config = v.config.map(|c| repo.join(c));
+                (v.name.clone(), v.resolve(&base, None).unwrap().0)
+            })
+            .collect();
+        let names: Vec<&str> = envs.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "thesis-175fix",
+                "thesis-ab06",
+                "ab06-rsi",
+                "ab06-rsi-et",
+                "ab06-rsi-et-phase",
+                "walk"
+            ]
+        );
+        let thesis = gait_env::EnvConfig::thesis();
+        assert_eq!(envs[0].1, thesis);
+        let mut expected = thesis.clone();
+        expected.imitation = "data/AB06-walk.csv".into();
+        assert_eq!(envs[1].1, expected);
+        // Each row removes back to the previous one by switching its lever off.
+        let walk = gait_env::EnvConfig::from_file(&repo.join("configs/walk_env.toml")).unwrap();
+        let levers: [fn(&mut gait_env::EnvConfig); 4] = [
+            |c| c.episode.random_start = false,
+            |c| {
+                c.episode.max_pose_error = None;
+                c.episode.max_pelvis_height_error = None;
+                c.episode.max_pelvis_tilt_error = None;
+            },
+            |c| c.phase_input = false,
+            |c| c.reward.slip_weight = 0.0,
+        ];
+        for (i, off) in levers.iter().enumerate() {
+            let mut row = envs[i + 2].1.clone();
+            assert_ne!(row, envs[i + 1].1, "{}", envs[i + 2].0);
+            off(&mut row);
+            assert_eq!(row, envs[i + 1].1, "{}", envs[i + 2].0);
+        }
+        assert_eq!(envs[5].1, walk);
+        assert!(walk.phase_input && walk.episode.random_start && walk.reward.slip_weight > 0.0);
+        assert_eq!(walk.episode.max_pose_error, Some(0.5));
     }
 
     #[test]
@@ -786,6 +877,21 @@ mod tests {
         let lr: f64 = row[13].parse().unwrap();
         assert!(lr > 0.0 && lr < 5.0, "{lr}");
         assert_eq!(row[14], "0");
+        // Gait-quality columns: no quality and no metrics.csv here (empty cells); the imitation
+        // against itself has trend symmetry 0.
+        assert_eq!(row.len(), 27, "{csv}");
+        assert_eq!((row[15], row[26]), ("", ""), "{csv}");
+        let ts: f64 = row[25].parse().unwrap();
+        assert!(ts.abs() < 1e-9, "{ts}");
+        let seeds = std::fs::read_to_string(dir.join("experiment_seeds.csv")).unwrap();
+        assert_eq!(seeds.lines().count(), 3, "{seeds}");
+        assert!(
+            seeds
+                .lines()
+                .nth(1)
+                .unwrap()
+                .starts_with("complete-k5-h100,1,1,0,1,0,")
+        );
         let md = std::fs::read_to_string(dir.join("experiment.md")).unwrap();
         assert!(
             md.contains("| 1.000 ± 0.500 |") && md.contains("| 11/12 |"),
