@@ -24,7 +24,8 @@ pub struct SoakReport {
     pub episodes: u64,
     /// Environment steps taken.
     pub steps: u64,
-    /// Episodes ended by a fall (pelvis too low).
+    /// Episodes ended by a fall (pelvis too low) or, with early termination configured, by the pose
+    /// straying from the reference.
     pub falls: u64,
     /// Episodes ended by the time limit.
     pub truncations: u64,
@@ -84,9 +85,10 @@ pub fn soak(
                     EpisodeStatus::Terminated(TerminationReason::NonFinite) => {
                         report.non_finite_states += 1
                     }
-                    EpisodeStatus::Terminated(TerminationReason::PelvisTooLow { .. }) => {
-                        report.falls += 1
-                    }
+                    EpisodeStatus::Terminated(
+                        TerminationReason::PelvisTooLow { .. }
+                        | TerminationReason::PoseError { .. },
+                    ) => report.falls += 1,
                     EpisodeStatus::Truncated => report.truncations += 1,
                     EpisodeStatus::Running => {}
                 }
