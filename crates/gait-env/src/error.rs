@@ -49,9 +49,10 @@ pub enum EnvError {
         /// The missing name.
         name: String,
     },
-    /// The simulator failed (construction, reset or bad control).
+    /// The simulator failed (construction, reset or bad control). The reason is part of the message,
+    /// not also a `source` (error chains would print it twice).
     #[error("simulator: {0}")]
-    Sim(#[from] SimError),
+    Sim(SimError),
     /// An action has the wrong length.
     #[error("actions: expected {expected} values, got {actual}")]
     ActionDimension {
@@ -100,5 +101,11 @@ impl From<atomic_io::WriteError> for EnvError {
             problem: e.reason(),
             file: e.path,
         }
+    }
+}
+
+impl From<SimError> for EnvError {
+    fn from(error: SimError) -> Self {
+        EnvError::Sim(error)
     }
 }

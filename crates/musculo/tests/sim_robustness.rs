@@ -260,3 +260,52 @@ fn reset_is_independent_of_history() {
         assert_eq!(used.data().fibre_lengths, fresh.data().fibre_lengths);
     }
 }
+
+#[test]
+fn out_of_range_settings_are_named_errors() {
+    let model = shared(thesis_model());
+    let cases = [
+        (
+            SimConfig {
+                substeps: 100_000_000,
+                ..SimConfig::default()
+            },
+            "substeps = 100000000 (expected 1 to 1000)",
+        ),
+        (
+            SimConfig {
+                substeps: 0,
+                ..SimConfig::default()
+            },
+            "substeps = 0",
+        ),
+        (
+            SimConfig {
+                control_dt: f64::NAN,
+                ..SimConfig::default()
+            },
+            "control_dt = NaN",
+        ),
+        (
+            SimConfig {
+                step_tolerance: -1.0,
+                ..SimConfig::default()
+            },
+            "step_tolerance = -1",
+        ),
+    ];
+    for (config, expected) in cases {
+        match Sim::new(model.clone(), config) {
+            Err(SimError::Settings(problem)) => {
+                assert!(problem.contains(expected), "{problem}")
+            }
+            Err(other) => panic!("{expected}: wrong error {other}"),
+            Ok(_) => panic!("{expected}: accepted"),
+        }
+    }
+    let off = SimConfig {
+        step_tolerance: f64::INFINITY,
+        ..SimConfig::default()
+    };
+    assert!(Sim::new(model, off).is_ok(), "inf turns the halving off");
+}

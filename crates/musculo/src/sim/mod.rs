@@ -111,6 +111,39 @@ pub struct SimConfig {
     pub step_tolerance: f64,
 }
 
+/// Largest [`SimConfig::substeps`] accepted (10-µs substeps at the default control step; more only
+/// burns time).
+pub const MAX_SUBSTEPS: usize = 1000;
+
+/// Largest [`SimConfig::control_dt`] accepted (s).
+pub const MAX_CONTROL_DT: f64 = 1.0;
+
+impl SimConfig {
+    /// Refuses settings outside their ranges: `control_dt` in (0, [`MAX_CONTROL_DT`]] s, `substeps` in
+    /// 1..=[`MAX_SUBSTEPS`], `step_tolerance` > 0 (`inf` turns the halving off).
+    pub fn validate(&self) -> Result<(), SimError> {
+        let problem = if !(self.control_dt > 0.0 && self.control_dt <= MAX_CONTROL_DT) {
+            format!(
+                "control_dt = {} s (expected > 0 and ≤ {MAX_CONTROL_DT} s)",
+                self.control_dt
+            )
+        } else if !(1..=MAX_SUBSTEPS).contains(&self.substeps) {
+            format!(
+                "substeps = {} (expected 1 to {MAX_SUBSTEPS})",
+                self.substeps
+            )
+        } else if !(self.step_tolerance > 0.0) {
+            format!(
+                "step_tolerance = {} (expected > 0; inf turns the halving off)",
+                self.step_tolerance
+            )
+        } else {
+            return Ok(());
+        };
+        Err(SimError::Settings(problem))
+    }
+}
+
 /// Default [`SimConfig::step_tolerance`].
 pub const DEFAULT_STEP_TOLERANCE: f64 = 1e-4;
 
@@ -196,6 +229,8 @@ pub enum StepStatus {
 pub enum SimError {
     /// The model cannot be simulated (a joint rapier cannot represent, bad muscle parameters, …).
     Model(String),
+    /// A [`SimConfig`] value is out of range.
+    Settings(String),
     /// A vector has the wrong length.
     Dimension {
         /// What was given.
@@ -230,6 +265,7 @@ impl fmt::Display for SimError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SimError::Model(reason) => write!(f, "model cannot be simulated: {reason}"),
+            SimError::Settings(problem) => write!(f, "simulator settings: {problem}"),
             SimError::Dimension {
                 what,
                 expected,

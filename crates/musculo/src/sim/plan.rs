@@ -90,12 +90,7 @@ pub struct SimPlan {
 impl SimPlan {
     /// Builds the plan; fails with a named reason if the model uses something the simulator lacks.
     pub fn new(model: Arc<Model>, config: SimConfig) -> Result<SimPlan, SimError> {
-        if !(config.control_dt > 0.0 && config.control_dt.is_finite()) || config.substeps == 0 {
-            return Err(SimError::Model(format!(
-                "control_dt must be > 0 and substeps ≥ 1 (got {} s, {})",
-                config.control_dt, config.substeps
-            )));
-        }
+        config.validate()?;
         let kinematics = Kinematics::new(&model).map_err(|e| SimError::Model(e.to_string()))?;
         let paths =
             PathGeometry::new(&model, &kinematics).map_err(|e| SimError::Model(e.to_string()))?;
