@@ -132,7 +132,7 @@ impl SimConfig {
                 "substeps = {} (expected 1 to {MAX_SUBSTEPS})",
                 self.substeps
             )
-        } else if !(self.step_tolerance > 0.0) {
+        } else if self.step_tolerance.is_nan() || self.step_tolerance <= 0.0 {
             format!(
                 "step_tolerance = {} (expected > 0; inf turns the halving off)",
                 self.step_tolerance
