@@ -141,7 +141,10 @@ fn counts_are_bounded_and_zero_counts_refused() {
     assert!(!run.exists());
     // --raise: negative and absurd heights are refused.
     refused(&strs(&sim(&["--raise", "-0.5"])), "not in 0..=10 m");
-    refused(&strs(&sim(&["--raise", "1e308"])), "not in 0..=10 m");
+    refused(
+        &strs(&sim(&["--raise", "1e308"])),
+        "1e308 m not in 0..=10 m",
+    );
     assert!(!out.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

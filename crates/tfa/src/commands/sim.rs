@@ -77,8 +77,10 @@ fn parse_raise(text: &str) -> Result<f64, String> {
     if (0.0..=MAX_RAISE_M).contains(&v) {
         Ok(v)
     } else {
+        // The value as typed: `{v}` of 1e308 would print 309 digits.
         Err(format!(
-            "{v} m not in 0..={MAX_RAISE_M} m (a negative raise puts the feet into the ground)"
+            "{} m not in 0..={MAX_RAISE_M} m (a negative raise puts the feet into the ground)",
+            text.trim()
         ))
     }
 }
