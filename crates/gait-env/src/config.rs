@@ -92,6 +92,12 @@ pub struct EpisodeConfig {
     /// Early termination: |`pelvis_tilt` − reference| above this, rad. Absent = off (thesis).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_pelvis_tilt_error: Option<f64>,
+    /// Early termination: horizontal distance of the pelvis (`pelvis_tx`, `pelvis_tz`) from the
+    /// reference's, aligned to the episode start, above this, m. A pose-only bound cannot tell a
+    /// policy that steps in place from one that walks; this one ends an episode that falls behind the
+    /// reference's pace. Absent = off (thesis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_pelvis_position_error: Option<f64>,
 }
 
 impl EpisodeConfig {
@@ -100,11 +106,12 @@ impl EpisodeConfig {
         self.max_pose_error.is_some()
             || self.max_pelvis_height_error.is_some()
             || self.max_pelvis_tilt_error.is_some()
+            || self.max_pelvis_position_error.is_some()
     }
 }
 
 /// Reward weights: r = goal_weight·r_goal + imitation_weight·(position_weight·r_position +
-/// velocity_weight·r_velocity) − effort_weight·Σu² − slip_weight·slip.
+/// velocity_weight·r_velocity + end_effector_weight·r_feet) − effort_weight·Σu² − slip_weight·slip.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RewardConfig {
@@ -122,6 +129,31 @@ pub struct RewardConfig {
     /// spheres of their material-point slip speed ([`crate::reward`]). Absent = 0 (thesis).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub slip_weight: f64,
+    /// Weight of the foot-placement term r_feet inside r_imitation: r_imitation = position_weight·
+    /// r_position + velocity_weight·r_velocity + end_effector_weight·r_feet, r_feet = exp(−k·e_feet)
+    /// with e_feet the summed squared distance (m²) of the contact spheres from their reference places
+    /// relative to the pelvis ([`crate::feet`]). Absent = 0 (thesis).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub end_effector_weight: f64,
+    /// k of r_feet, per m². Absent = 20 (see [`DEFAULT_END_EFFECTOR_SCALE`]).
+    #[serde(
+        default = "default_end_effector_scale",
+        skip_serializing_if = "is_default_end_effector_scale"
+    )]
+    pub end_effector_scale: f64,
+}
+
+/// Default k of r_feet (per m²): with the thesis model's 6 contact spheres, 5 cm off at every sphere
+/// keeps r_feet = 0.74, 10 cm gives 0.30, a foot dragged 30 cm from its place (3 spheres) 0.005.
+/// DeepMimic uses 40 over 4 end effectors (Peng et al. 2018, Eq. 8) — the same order per sphere.
+pub const DEFAULT_END_EFFECTOR_SCALE: f64 = 20.0;
+
+fn default_end_effector_scale() -> f64 {
+    DEFAULT_END_EFFECTOR_SCALE
+}
+
+fn is_default_end_effector_scale(v: &f64) -> bool {
+    *v == DEFAULT_END_EFFECTOR_SCALE
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -141,7 +173,7 @@ impl EnvConfig {
     /// every episode starts at imitation frame 0 without start noise, ends only by a fall, a
     /// non-finite state or the time limit, and is scored by the thesis reward (no slip penalty). The
     /// training devices — reference-state initialisation, early termination on the pose, the slip
-    /// penalty, start noise — are off; what the policy observes (layout, phase input), the reference,
+    /// penalty, the foot-placement term, start noise — are off; what the policy observes (layout, phase input), the reference,
     /// the model and the simulator are kept. For the thesis configuration it is the configuration
     /// itself.
     pub fn evaluation(&self) -> EnvConfig {
@@ -152,7 +184,9 @@ impl EnvConfig {
         e.max_pose_error = None;
         e.max_pelvis_height_error = None;
         e.max_pelvis_tilt_error = None;
+        e.max_pelvis_position_error = None;
         c.reward.slip_weight = 0.0;
+        c.reward.end_effector_weight = 0.0;
         c
     }
 
@@ -187,10 +221,17 @@ impl EnvConfig {
             ("reward.velocity_weight", r.velocity_weight),
             ("reward.effort_weight", r.effort_weight),
             ("reward.slip_weight", r.slip_weight),
+            ("reward.end_effector_weight", r.end_effector_weight),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(format!("{name} = {v} (expected a finite number ≥ 0)")));
             }
+        }
+        let k = r.end_effector_scale;
+        if !(k.is_finite() && k > 0.0) {
+            return Err(bad(format!(
+                "reward.end_effector_scale = {k} (expected a finite number > 0, per m²)"
+            )));
         }
         let h = self.episode.min_pelvis_height;
         if !h.is_finite() {
@@ -217,6 +258,10 @@ impl EnvConfig {
             (
                 "episode.max_pelvis_tilt_error",
                 self.episode.max_pelvis_tilt_error,
+            ),
+            (
+                "episode.max_pelvis_position_error",
+                self.episode.max_pelvis_position_error,
             ),
         ] {
             if let Some(v) = v
@@ -265,6 +310,7 @@ mod tests {
         assert!(!c.episode.random_start);
         assert!(!c.episode.pose_termination());
         assert_eq!(c.reward.slip_weight, 0.0);
+        assert_eq!(c.reward.end_effector_weight, 0.0);
     }
 
     #[test]
@@ -280,7 +326,7 @@ mod tests {
             )
             .replace(
                 "effort_weight = 0.001",
-                "effort_weight = 0.001\nslip_weight = 0.2",
+                "effort_weight = 0.001\nslip_weight = 0.2\nend_effector_weight = 0.5",
             );
         let c = parse(&text, Path::new("w.toml")).unwrap();
         assert!(c.phase_input);
@@ -289,6 +335,8 @@ mod tests {
         assert_eq!(c.episode.max_pelvis_tilt_error, None);
         assert!(c.episode.pose_termination());
         assert_eq!(c.reward.slip_weight, 0.2);
+        assert_eq!(c.reward.end_effector_weight, 0.5);
+        assert_eq!(c.reward.end_effector_scale, DEFAULT_END_EFFECTOR_SCALE);
         let back: EnvConfig = toml::from_str(&c.to_toml()).unwrap();
         assert_eq!(back, c);
         let e = parse(
@@ -305,6 +353,16 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("reward.slip_weight = -0.2"), "{e}");
+        let e = parse(
+            &text.replace(
+                "end_effector_weight = 0.5",
+                "end_effector_weight = 0.5\nend_effector_scale = 0",
+            ),
+            Path::new("w.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("reward.end_effector_scale = 0"), "{e}");
     }
 
     #[test]
@@ -325,7 +383,9 @@ mod tests {
         walk.episode.start_noise_angle = 0.1;
         walk.episode.max_pose_error = Some(0.5);
         walk.episode.max_pelvis_tilt_error = Some(0.4);
+        walk.episode.max_pelvis_position_error = Some(0.5);
         walk.reward.slip_weight = 0.2;
+        walk.reward.end_effector_weight = 0.5;
         let e = walk.evaluation();
         let mut expected = thesis.clone();
         expected.imitation = "data/AB06-walk.csv".into();

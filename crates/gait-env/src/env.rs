@@ -28,6 +28,7 @@ use rand::{RngExt, SeedableRng};
 
 use crate::config::EnvConfig;
 use crate::error::EnvError;
+use crate::feet::FootTargets;
 use crate::imitation::Imitation;
 use crate::observation::{MuscleUnits, N_COMPLETE, N_REDUCED, ObsLayout, ObsPlan};
 use crate::phase::{GaitPhase, N_PHASE, PHASE_NAMES};
@@ -59,8 +60,8 @@ pub enum TerminationReason {
     /// The simulated state became non-finite, or an observed value left the f32 range (diverged).
     NonFinite,
     /// Early termination: the pose strayed beyond a configured bound from the imitation frame of the
-    /// step (`episode.max_pose_error`, `max_pelvis_height_error`, `max_pelvis_tilt_error`). All three
-    /// deviations are reported, whichever bound was exceeded.
+    /// step (`episode.max_pose_error`, `max_pelvis_height_error`, `max_pelvis_tilt_error`,
+    /// `max_pelvis_position_error`). All four deviations are reported, whichever bound was exceeded.
     PoseError {
         /// RMS over the unlocked rotational non-pelvis coordinates of model − reference (rad).
         joint_rms: f64,
@@ -68,6 +69,8 @@ pub enum TerminationReason {
         pelvis_height_error: f64,
         /// |`pelvis_tilt` − reference| (rad).
         pelvis_tilt_error: f64,
+        /// Horizontal distance of (`pelvis_tx`, `pelvis_tz`) from the aligned reference (m).
+        pelvis_position_error: f64,
     },
 }
 
@@ -159,6 +162,8 @@ pub struct EnvSpec {
     pose_coordinates: Vec<usize>,
     /// Model index of `pelvis_tilt` (required only by the early-termination bounds).
     pelvis_tilt: Option<usize>,
+    /// The reference's foot placement per frame (`reward.end_effector_weight` > 0).
+    foot_targets: Option<FootTargets>,
 }
 
 impl std::fmt::Debug for EnvSpec {
@@ -235,7 +240,10 @@ impl EnvSpec {
                     .map(|a| (a.params.min_control, a.params.max_control)),
             )
             .collect();
+        let foot_targets = (config.reward.end_effector_weight > 0.0)
+            .then(|| FootTargets::of_imitation(&imitation, &plan));
         Ok(Arc::new(EnvSpec {
+            foot_targets,
             config,
             plan,
             imitation,
@@ -343,6 +351,19 @@ impl EnvSpec {
         (joint_rms, (q[ty] - reference[ty]).abs(), tilt)
     }
 
+    /// Horizontal distance (m) of the pelvis (`pelvis_tx`, `pelvis_tz`) at `q` from the reference's
+    /// at `frame`, aligned to an episode that started at `origin` ([`Imitation::pelvis_target`]).
+    pub fn pelvis_position_error(&self, q: &[f64], frame: usize, origin: [f64; 2]) -> f64 {
+        let [tx, _, tz] = self.imitation.pelvis_indices();
+        let target = self.imitation.pelvis_target(frame, origin);
+        (q[tx] - target[0]).hypot(q[tz] - target[2])
+    }
+
+    /// The reference's foot placement (present when `reward.end_effector_weight` > 0).
+    pub fn foot_targets(&self) -> Option<&FootTargets> {
+        self.foot_targets.as_ref()
+    }
+
     /// Action length (17: the simulator's controls).
     pub fn action_len(&self) -> usize {
         self.plan.n_controls()
@@ -414,20 +435,28 @@ fn standard_normal(rng: &mut StdRng) -> f64 {
 }
 
 /// The early-termination reason when a configured pose bound is exceeded at imitation `frame`.
-fn pose_strayed(spec: &EnvSpec, q: &[f64], frame: usize) -> Option<TerminationReason> {
+fn pose_strayed(
+    spec: &EnvSpec,
+    q: &[f64],
+    frame: usize,
+    origin: [f64; 2],
+) -> Option<TerminationReason> {
     let episode = &spec.config.episode;
     if !episode.pose_termination() {
         return None;
     }
     let (joint_rms, pelvis_height_error, pelvis_tilt_error) = spec.pose_error(q, frame);
+    let pelvis_position_error = spec.pelvis_position_error(q, frame, origin);
     let beyond = |value: f64, bound: Option<f64>| bound.is_some_and(|b| value > b);
     (beyond(joint_rms, episode.max_pose_error)
         || beyond(pelvis_height_error, episode.max_pelvis_height_error)
-        || beyond(pelvis_tilt_error, episode.max_pelvis_tilt_error))
+        || beyond(pelvis_tilt_error, episode.max_pelvis_tilt_error)
+        || beyond(pelvis_position_error, episode.max_pelvis_position_error))
     .then_some(TerminationReason::PoseError {
         joint_rms,
         pelvis_height_error,
         pelvis_tilt_error,
+        pelvis_position_error,
     })
 }
 
@@ -472,6 +501,8 @@ pub struct GaitEnv {
     obs: Vec<f32>,
     controls: Vec<f64>,
     applied: Vec<f64>,
+    /// Body poses for the foot-placement term (scratch).
+    poses: Vec<musculo::kinematics::Pose>,
 }
 
 impl GaitEnv {
@@ -484,6 +515,7 @@ impl GaitEnv {
             obs: vec![0.0; spec.obs_len()],
             controls: vec![0.0; n_controls],
             applied: vec![0.0; n_controls],
+            poses: vec![musculo::kinematics::Pose::IDENTITY; spec.plan.model.bodies.len()],
             sim,
             seed,
             episodes: 0,
@@ -626,7 +658,7 @@ impl GaitEnv {
             let height = q[spec.imitation.pelvis_indices()[1]];
             let status = if height < spec.config.episode.min_pelvis_height {
                 EpisodeStatus::Terminated(TerminationReason::PelvisTooLow { height })
-            } else if let Some(reason) = pose_strayed(&spec, q, frame) {
+            } else if let Some(reason) = pose_strayed(&spec, q, frame, self.origin) {
                 EpisodeStatus::Terminated(reason)
             } else if self.steps >= self.limit {
                 EpisodeStatus::Truncated
@@ -680,6 +712,9 @@ impl GaitEnv {
         } else {
             0.0
         };
+        let end_effector_error = spec.foot_targets.as_ref().map_or(0.0, |targets| {
+            targets.squared_error(&spec.plan, &data.q, frame, &mut self.poses)
+        });
         reward_terms(
             &spec.config.reward,
             &RewardInput {
@@ -691,6 +726,7 @@ impl GaitEnv {
                 target_speeds: &target_speeds,
                 controls: &self.applied,
                 slip_speed,
+                end_effector_error,
             },
         )
     }

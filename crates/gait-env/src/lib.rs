@@ -27,6 +27,7 @@
 pub mod config;
 pub mod env;
 pub mod error;
+pub mod feet;
 pub mod imitation;
 pub mod observation;
 pub mod phase;

@@ -3,11 +3,12 @@
 //! ```text
 //! r_t         = w_goal·r_goal + w_imitation·r_imitation − p_t − p_slip              (3.4, + p_slip)
 //! r_goal      = exp(−(p_x + p_y + p_z)),  p_axis = (pelvis_axis − pelvis_axis,imitation(t))²   (3.5)
-//! r_imitation = w_position·r_position + w_velocity·r_velocity                        (3.6)
+//! r_imitation = w_position·r_position + w_velocity·r_velocity (+ w_feet·r_feet)      (3.6)
 //! r_position  = exp(−Σ_j (q_j − q_j,imitation(t))²)                                  (3.7)
 //! r_velocity  = exp(−Σ_j (q̇_j − q̇_j,imitation(t))²)                                 (3.7)
 //! p_t         = w_effort·Σ_k u_k²                                                     (3.8)
 //! p_slip      = w_slip·(1/|L|)·Σ_{s∈L} |v_s|    (0 when L is empty; w_slip = 0 in the thesis)
+//! r_feet      = exp(−k·e_feet)                  (w_feet = 0 in the thesis; crate::feet)
 //! ```
 //!
 //! - The pelvis "coordinate" of r_goal is (`pelvis_tx`, `pelvis_ty`, `pelvis_tz`) in m, compared with
@@ -51,7 +52,9 @@ pub struct RewardTerms {
     pub position: f64,
     /// r_velocity ∈ (0, 1].
     pub velocity: f64,
-    /// r_imitation = w_position·r_position + w_velocity·r_velocity.
+    /// r_feet ∈ (0, 1] (foot placement; 1 when its weight is 0 and it is not computed).
+    pub end_effector: f64,
+    /// r_imitation = w_position·r_position + w_velocity·r_velocity + w_feet·r_feet.
     pub imitation: f64,
     /// Effort penalty p_t = w_effort·Σu² (≥ 0; subtracted).
     pub effort: f64,
@@ -81,6 +84,8 @@ pub struct RewardInput<'a> {
     /// Mean slip speed of the loaded contact spheres, m/s ([`mean_loaded_slip`]; 0 when none is
     /// loaded).
     pub slip_speed: f64,
+    /// e_feet, m² ([`crate::feet::FootTargets::squared_error`]); 0 when the term is off.
+    pub end_effector_error: f64,
 }
 
 /// Normal force (N) above which a contact sphere is loaded, for the slip penalty: the gait-quality
@@ -112,7 +117,10 @@ pub fn reward_terms(weights: &RewardConfig, input: &RewardInput<'_>) -> RewardTe
     let goal = (-squared_error(&input.pelvis, &input.pelvis_target)).exp();
     let position = (-squared_error(input.positions, input.target_positions)).exp();
     let velocity = (-squared_error(input.speeds, input.target_speeds)).exp();
-    let imitation = weights.position_weight * position + weights.velocity_weight * velocity;
+    let end_effector = (-weights.end_effector_scale * input.end_effector_error).exp();
+    let imitation = weights.position_weight * position
+        + weights.velocity_weight * velocity
+        + weights.end_effector_weight * end_effector;
     let effort = weights.effort_weight * input.controls.iter().map(|u| u * u).sum::<f64>();
     let slip = weights.slip_weight * input.slip_speed;
     let total = weights.goal_weight * goal + weights.imitation_weight * imitation - effort - slip;
@@ -120,6 +128,7 @@ pub fn reward_terms(weights: &RewardConfig, input: &RewardInput<'_>) -> RewardTe
         goal,
         position,
         velocity,
+        end_effector,
         imitation,
         effort,
         slip,

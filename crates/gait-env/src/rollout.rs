@@ -62,6 +62,8 @@ pub struct RewardTermStats {
     pub position: RunningStats,
     /// r_velocity.
     pub velocity: RunningStats,
+    /// r_feet (foot placement).
+    pub end_effector: RunningStats,
     /// r_imitation.
     pub imitation: RunningStats,
     /// Effort penalty p_t.
@@ -78,6 +80,7 @@ impl RewardTermStats {
         self.goal.push(t.goal);
         self.position.push(t.position);
         self.velocity.push(t.velocity);
+        self.end_effector.push(t.end_effector);
         self.imitation.push(t.imitation);
         self.effort.push(t.effort);
         self.slip.push(t.slip);
@@ -85,11 +88,12 @@ impl RewardTermStats {
     }
 
     /// `(name, stats)` of each term, for printing.
-    pub fn named(&self) -> [(&'static str, &RunningStats); 7] {
+    pub fn named(&self) -> [(&'static str, &RunningStats); 8] {
         [
             ("goal", &self.goal),
             ("position", &self.position),
             ("velocity", &self.velocity),
+            ("feet", &self.end_effector),
             ("imitation", &self.imitation),
             ("effort", &self.effort),
             ("slip", &self.slip),

@@ -268,6 +268,7 @@ fn step_reward_uses_the_imitation_frame_of_the_step() {
             // Excitations 0.1 (≥ the 0.01 minimum) and actuator controls 0.1 (as f32 → f64).
             controls: &[u; 17],
             slip_speed: 0.0,
+            end_effector_error: 0.0,
         },
     );
     assert_eq!(o.info.terms.goal, t.goal);

@@ -54,6 +54,7 @@ fn random_start_sets_state_targets_and_phase_from_the_drawn_frame() {
             target_speeds: &ts,
             controls: &[f64::from(0.1f32); 17],
             slip_speed: 0.0,
+            end_effector_error: 0.0,
         },
     );
     assert_eq!(
@@ -103,6 +104,7 @@ fn pose_error_terminates_at_the_first_step_beyond_the_bound() {
         joint_rms,
         pelvis_height_error,
         pelvis_tilt_error,
+        ..
     }) = status
     else {
         panic!("expected a pose-error termination, got {status:?}");
@@ -310,5 +312,120 @@ fn steps_csv_names_the_phase_columns() {
     assert!(header.ends_with(&["obs_gait_phase_sin", "obs_gait_phase_cos"]));
     for row in &lines[1..] {
         assert_eq!(row.split(',').count(), header.len(), "{row}");
+    }
+}
+
+/// The foot-placement term: zero error in the reference pose wherever the pelvis is, a joint change
+/// moves only that leg's spheres, and the step's r_feet is exp(−k·e_feet) of the state it reached.
+#[test]
+fn foot_placement_targets_follow_the_reference_relative_to_the_pelvis() {
+    let spec = common::spec_with(|c| c.reward.end_effector_weight = 0.5);
+    assert!(common::spec_with(|_| {}).foot_targets().is_none());
+    let targets = spec.foot_targets().expect("weight > 0 builds the targets");
+    let plan = spec.plan();
+    let model = spec.model();
+    let im = spec.imitation();
+    assert_eq!(targets.n_frames(), im.n_frames());
+    let mut poses = vec![musculo::kinematics::Pose::IDENTITY; model.bodies.len()];
+    let f = 40;
+    let mut q = im.coordinates(f).to_vec();
+    assert!(targets.squared_error(plan, &q, f, &mut poses) < 1e-24);
+    // The pelvis moved 0.3 m forward and 0.1 m up: the feet move with it, no error.
+    q[im.pelvis_indices()[0]] += 0.3;
+    q[im.pelvis_indices()[1]] += 0.1;
+    assert!(targets.squared_error(plan, &q, f, &mut poses) < 1e-20);
+    // Against another frame the same pose is off.
+    assert!(targets.squared_error(plan, &q, f + 30, &mut poses) > 1e-3);
+    // The right ankle bent by 0.2 rad: only the right foot's spheres move (right-foot spheres named
+    // r_*), each on a circle about the ankle axis, so the error is positive and below
+    // Σ (0.2·reach)² with reach < 0.25 m.
+    let ankle = model.coordinate_index("ankle_angle_r").unwrap();
+    q[ankle] += 0.2;
+    let e = targets.squared_error(plan, &q, f, &mut poses);
+    let right = plan
+        .spheres
+        .iter()
+        .filter(|s| s.name.starts_with("r_"))
+        .count();
+    assert_eq!(right, 3);
+    assert!(
+        e > 1e-4 && e < right as f64 * (0.2f64 * 0.25).powi(2),
+        "{e}"
+    );
+    plan.kinematics.body_poses(&q, &mut poses);
+    let offsets: Vec<_> = plan
+        .spheres
+        .iter()
+        .map(|s| poses[s.body].transform_point(&s.centre_in_body))
+        .collect();
+    let origin = nalgebra::Vector3::new(
+        q[im.pelvis_indices()[0]],
+        q[im.pelvis_indices()[1]],
+        q[im.pelvis_indices()[2]],
+    );
+    let by_hand: f64 = offsets
+        .iter()
+        .zip(targets.frame(f))
+        .zip(&plan.spheres)
+        .map(|((c, t), s)| {
+            let d = (c - origin - t).norm_squared();
+            if !s.name.starts_with("r_") {
+                assert!(d < 1e-20, "{} moved", s.name);
+            }
+            d
+        })
+        .sum();
+    assert!((by_hand - e).abs() < 1e-15);
+
+    let mut env = GaitEnv::new(spec.clone(), 3);
+    env.reset().unwrap();
+    let o = env.step(&[0.1; 17]).unwrap();
+    let e = targets.squared_error(plan, &env.sim().data().q, o.info.frame, &mut poses);
+    let k = spec.config().reward.end_effector_scale;
+    assert_eq!(o.info.terms.end_effector, (-k * e).exp());
+    assert!(o.info.terms.end_effector < 1.0);
+}
+
+/// Early termination on the pelvis lagging the reference: the passive model stays behind the walking
+/// reference, and the first step beyond the bound terminates with the distance reported.
+#[test]
+fn pelvis_position_error_terminates() {
+    let bound = 0.02;
+    let free_spec = common::spec_with(|_| {});
+    let mut env = GaitEnv::new(free_spec.clone(), 0);
+    env.reset().unwrap();
+    let mut distances = Vec::new();
+    loop {
+        let o = env.step(&[0.0; 17]).unwrap();
+        distances.push(free_spec.pelvis_position_error(
+            &env.sim().data().q,
+            o.info.frame,
+            [0.0; 2],
+        ));
+        if o.status.is_done() {
+            break;
+        }
+    }
+    let first_beyond = distances
+        .iter()
+        .position(|d| *d > bound)
+        .expect("the passive model falls 10 cm behind the reference before it falls down");
+    let spec = common::spec_with(|c| c.episode.max_pelvis_position_error = Some(bound));
+    let mut env = GaitEnv::new(spec, 0);
+    env.reset().unwrap();
+    for step in 0..=first_beyond {
+        let o = env.step(&[0.0; 17]).unwrap();
+        if step < first_beyond {
+            assert_eq!(o.status, EpisodeStatus::Running, "step {step}");
+            continue;
+        }
+        let EpisodeStatus::Terminated(TerminationReason::PoseError {
+            pelvis_position_error,
+            ..
+        }) = o.status
+        else {
+            panic!("expected a pose-error termination, got {:?}", o.status);
+        };
+        assert_eq!(pelvis_position_error, distances[first_beyond]);
     }
 }

@@ -36,6 +36,7 @@ fn every_term_matches_hand_computation() {
             target_speeds: &target_speeds,
             controls: &controls,
             slip_speed: 0.0,
+            end_effector_error: 0.0,
         },
     );
     let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
@@ -73,6 +74,7 @@ fn perfect_imitation_without_effort_gives_one() {
             target_speeds: &z,
             controls: &[0.0; 17],
             slip_speed: 0.0,
+            end_effector_error: 0.0,
         },
     );
     // 0.1·1 + 0.9·(0.9·1 + 0.1·1) − 0 = 1.
@@ -109,6 +111,7 @@ fn slip_penalty_is_weighted_mean_of_loaded_spheres() {
         target_speeds: &z,
         controls: &[0.0; 17],
         slip_speed,
+        end_effector_error: 0.0,
     };
     let thesis = reward_terms(&weights(), &input(slip));
     assert_eq!(thesis.slip, 0.0);
@@ -119,4 +122,44 @@ fn slip_penalty_is_weighted_mean_of_loaded_spheres() {
     // p_slip = 0.25 · 0.8 = 0.2; r = 1 − 0.2.
     assert!((t.slip - 0.2).abs() < 1e-15, "{}", t.slip);
     assert!((t.total - 0.8).abs() < 1e-15, "{}", t.total);
+}
+
+/// The foot-placement term: r_feet = exp(−k·e_feet) weighted inside r_imitation; absent (thesis) it does
+/// not change r_t whatever the error.
+#[test]
+fn foot_placement_term_is_weighted_inside_imitation() {
+    let z = [0.0; 8];
+    let input = |end_effector_error| RewardInput {
+        pelvis: [2.0, 0.93, -0.1],
+        pelvis_target: [2.0, 0.93, -0.1],
+        positions: &z,
+        target_positions: &z,
+        speeds: &z,
+        target_speeds: &z,
+        controls: &[0.0; 17],
+        slip_speed: 0.0,
+        end_effector_error,
+    };
+    // e_feet = 0.06 m² (6 spheres, 10 cm each): with k = 20, r_feet = exp(−1.2) = 0.30119421191220214.
+    let thesis = reward_terms(&weights(), &input(0.06));
+    assert!((thesis.total - 1.0).abs() < 1e-15, "{}", thesis.total);
+    let mut w = weights();
+    w.end_effector_weight = 0.5;
+    let t = reward_terms(&w, &input(0.06));
+    assert!(
+        (t.end_effector - 0.30119421191220214).abs() < 1e-15,
+        "{}",
+        t.end_effector
+    );
+    // r_imitation = 0.9 + 0.1 + 0.5·0.301194… ; r = 0.1 + 0.9·r_imitation.
+    let imitation = 1.0 + 0.5 * 0.30119421191220214;
+    assert!((t.imitation - imitation).abs() < 1e-15, "{}", t.imitation);
+    assert!(
+        (t.total - (0.1 + 0.9 * imitation)).abs() < 1e-15,
+        "{}",
+        t.total
+    );
+    w.end_effector_scale = 10.0;
+    let t = reward_terms(&w, &input(0.06));
+    assert!((t.end_effector - (-0.6f64).exp()).abs() < 1e-15);
 }

@@ -704,6 +704,7 @@ mod tests {
                 "ab06-rsi",
                 "ab06-rsi-et",
                 "ab06-rsi-et-phase",
+                "ab06-rsi-et-phase-slip",
                 "walk"
             ]
         );
@@ -714,15 +715,17 @@ mod tests {
         assert_eq!(envs[1].1, expected);
         // Each row removes back to the previous one by switching its lever off.
         let walk = gait_env::EnvConfig::from_file(&repo.join("configs/walk_env.toml")).unwrap();
-        let levers: [fn(&mut gait_env::EnvConfig); 4] = [
+        let levers: [fn(&mut gait_env::EnvConfig); 5] = [
             |c| c.episode.random_start = false,
             |c| {
                 c.episode.max_pose_error = None;
                 c.episode.max_pelvis_height_error = None;
                 c.episode.max_pelvis_tilt_error = None;
+                c.episode.max_pelvis_position_error = None;
             },
             |c| c.phase_input = false,
             |c| c.reward.slip_weight = 0.0,
+            |c| c.reward.end_effector_weight = 0.0,
         ];
         for (i, off) in levers.iter().enumerate() {
             let mut row = envs[i + 2].1.clone();
@@ -730,8 +733,10 @@ mod tests {
             off(&mut row);
             assert_eq!(row, envs[i + 1].1, "{}", envs[i + 2].0);
         }
-        assert_eq!(envs[5].1, walk);
+        assert_eq!(envs[6].1, walk);
         assert!(walk.phase_input && walk.episode.random_start && walk.reward.slip_weight > 0.0);
+        assert!(walk.reward.end_effector_weight > 0.0);
+        assert_eq!(walk.episode.max_pelvis_position_error, Some(0.4));
         assert_eq!(walk.episode.max_pose_error, Some(0.5));
     }
 
