@@ -125,8 +125,9 @@ fn bench_overhead(c: &mut Criterion) {
                     speeds: &tracked.map(|c| data.qdot[c]),
                     target_speeds: &ts,
                     controls: &applied,
-                    // The thesis reward (no slip penalty) reads no contact.
+                    // The thesis reward (no slip penalty, no foot placement) reads no contact.
                     slip_speed: 0.0,
+                    end_effector_error: 0.0,
                 },
             );
             (obs[0], terms.total)
