@@ -59,6 +59,9 @@ INTEGRATOR_ACCURACY = 5e-5
 TIE_GAP = 1e-5
 """Logit gap below which argmax may differ from tfa's (tfa's tanh is within 1e-6 of tanh)."""
 
+PHASE_NAMES = ("gait_phase_sin", "gait_phase_cos")
+"""The gait-phase observation entries (gait_env::PHASE_NAMES)."""
+
 IMITATION_COORDINATES = (
     "hip_flexion_r", "hip_adduction_r", "knee_angle_r", "ankle_angle_r",
     "hip_flexion_l", "hip_adduction_l", "knee_angle_l", "ankle_angle_l",
@@ -119,9 +122,27 @@ class Policy:
                 f"{path}: augmented observation: the muscle predictor is not exported, only "
                 "complete and reduced policies can run in OpenSim"
             )
-        expected = obsmod.observation_names()[: len(self.names)]
-        if self.names != expected:
+        # With the gait-phase input (gait_env::phase) the layout is followed by sin and cos of the
+        # reference's phase at the state's frame; the export carries φ per frame.
+        self.gait_phase = None
+        names = self.names
+        if names[-2:] == list(PHASE_NAMES):
+            phase = doc["observation"].get("gait_phase")
+            if not isinstance(phase, list) or not phase:
+                raise FixtureError(f"{path}: observation ends with the gait phase but has no "
+                                   "observation.gait_phase (re-export with this tfa)")
+            self.gait_phase = [float(v) for v in phase]
+            names = names[:-2]
+        expected = obsmod.observation_names()[: len(names)]
+        if names != expected:
             raise FixtureError(f"{path}: observation entries differ from Table A.1 ({self.layout})")
+
+    def phase_values(self, frame: int) -> list[float]:
+        """(sin 2πφ, cos 2πφ) of ``frame`` as f32, like ``GaitPhase::write``; [] without the phase."""
+        if self.gait_phase is None:
+            return []
+        angle = 2.0 * math.pi * self.gait_phase[min(frame, len(self.gait_phase) - 1)]
+        return [float(np.float32(math.sin(angle))), float(np.float32(math.cos(angle)))]
 
     def logits(self, obs: np.ndarray) -> np.ndarray:
         """Policy outputs for one raw observation."""
@@ -214,13 +235,11 @@ class Episode:
         self.osim, self.policy, self.accuracy = osim, policy, accuracy
         self.sim, _, _ = fwd.build(osim, "contact")
         self.data = load_imitation_data(REPO_ROOT / policy.env["imitation"], self.sim.coords)
+        # The common evaluation protocol of `tfa eval` / `tfa record --policy` (EnvConfig::evaluation):
+        # whatever the training devices (random starts, start noise, early termination on the pose
+        # or pace, slip penalty, foot-placement term), an episode starts at frame 0 without noise,
+        # ends by a fall, a non-finite state or the step limit, and is scored by the thesis terms.
         episode = policy.env["episode"]
-        if episode["random_start"] or episode.get("start_noise_angle", 0.0) or episode.get(
-            "start_noise_speed", 0.0
-        ):
-            raise FixtureError(
-                f"{policy.path}: random or noisy starts are not supported (episode config)"
-            )
         self.reward = policy.env["reward"]
         self.min_height = float(episode["min_pelvis_height"])
         self.start = 0
@@ -271,7 +290,10 @@ class Episode:
 
     def observe(self) -> list[float]:
         """The policy's observation of the current state."""
-        return obsmod.observe(self.osim, self.sim, self.state)[: len(self.policy.names)]
+        n_layout = len(self.policy.names) - (2 if self.policy.gait_phase is not None else 0)
+        frame = self.start + self.steps
+        return (obsmod.observe(self.osim, self.sim, self.state)[:n_layout]
+                + self.policy.phase_values(frame))  # fmt: skip
 
     def step(self, controls) -> tuple[str, dict | None]:
         """One 10-ms step with ``controls`` held; returns (status, reward terms or None)."""

@@ -321,3 +321,89 @@ fn exported_policy_acts_like_ppo_inference_and_bad_input_is_one_line() {
     assert!(e.contains("expected a .json file"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A policy trained with the gait-phase input (the walking environment) exports φ of every imitation
+/// frame, and (sin 2πφ, cos 2πφ) of each recorded state's frame, rounded to f32, are the last two
+/// observation values `tfa record` logged — what `tools/opensim_rollout.py` appends to OpenSim's
+/// observation.
+#[test]
+fn phase_policy_exports_the_phase_of_every_frame() {
+    let dir = scratch("phase");
+    let run = dir.join("run");
+    let r = run.to_str().unwrap();
+    ok(&[
+        "train",
+        "--env-config",
+        "configs/walk_env.toml",
+        "--workers",
+        "2",
+        "--steps",
+        "32",
+        "--minibatch",
+        "32",
+        "--hidden",
+        "16",
+        "--iterations",
+        "1",
+        "--out",
+        r,
+    ]);
+    let json = dir.join("policy.json");
+    ok(&["export-policy", "--run", r, "--out", json.to_str().unwrap()]);
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let entries = doc["observation"]["entries"].as_array().unwrap();
+    let last: Vec<&str> = entries[entries.len() - 2..]
+        .iter()
+        .map(|e| e["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(last, gait_env::PHASE_NAMES.map(|(name, _)| name));
+    let phase = floats(&doc["observation"]["gait_phase"]);
+    let frames = std::fs::read_to_string(repo().join("data/AB06-walk.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert_eq!(phase.len(), frames);
+    assert!(phase.iter().all(|p| (0.0..1.0).contains(p)));
+
+    let csv = dir.join("ep.csv");
+    ok(&[
+        "record",
+        "--policy",
+        r,
+        "--deterministic",
+        "--episodes",
+        "1",
+        "--out",
+        dir.join("ep.mcap").to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (frame, sin, cos) = (
+        col("frame"),
+        col("obs_gait_phase_sin"),
+        col("obs_gait_phase_cos"),
+    );
+    let mut rows = 0;
+    for line in lines {
+        let row: Vec<&str> = line.split(',').collect();
+        let f: usize = row[frame].parse().unwrap();
+        let angle = std::f64::consts::TAU * phase[f];
+        assert_eq!(
+            row[sin].parse::<f32>().unwrap(),
+            angle.sin() as f32,
+            "frame {f}"
+        );
+        assert_eq!(
+            row[cos].parse::<f32>().unwrap(),
+            angle.cos() as f32,
+            "frame {f}"
+        );
+        rows += 1;
+    }
+    assert!(rows > 5, "{rows} rows");
+}

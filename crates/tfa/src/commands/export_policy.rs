@@ -125,6 +125,10 @@ struct ObservationInfo {
     layout: String,
     length: usize,
     entries: Vec<ObsEntry>,
+    /// With `phase_input`: φ of every imitation frame (`gait_env::GaitPhase::at`); the last two
+    /// entries are (sin 2πφ, cos 2πφ) of the state's frame, rounded to f32.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gait_phase: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Serialize)]
@@ -246,6 +250,9 @@ pub fn run(args: ExportPolicyArgs) -> anyhow::Result<()> {
                 .enumerate()
                 .map(|(index, (name, unit))| ObsEntry { index, name, unit })
                 .collect(),
+            gait_phase: spec
+                .phase()
+                .map(|p| (0..spec.imitation().n_frames()).map(|f| p.at(f)).collect()),
         },
         action: ActionInfo {
             kind,
