@@ -674,6 +674,33 @@ mod tests {
         assert!(p.len() >= 2 && s.eval.episodes <= 5);
     }
 
+    /// The three-seed reproduction (issue 19): Table 4.5's 9 points × 3 seeds in the thesis
+    /// environment with OpenSim's contact loop, then the same in the walking environment.
+    #[test]
+    fn reproduction_grid_is_two_environments_of_27_points() {
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let mut s = ExperimentSpec::load(&repo.join("configs/reproduction.toml")).unwrap();
+        assert_eq!(s.grid.seeds, [1, 2, 3]);
+        assert_eq!(s.grid.categories, [2, 3, 5]);
+        assert_eq!(s.train.iterations, Some(700));
+        for v in &mut s.grid.env {
+            v.config = v.config.take().map(|c| repo.join(c));
+        }
+        let p = points(&s, &TrainConfig::thesis()).unwrap();
+        assert_eq!(p.len(), 54);
+        assert_eq!(p[0].name, "thesis-complete-k2-h228-s1");
+        assert_eq!(p[27].name, "walk-complete-k2-h228-s1");
+        let mut expected = gait_env::EnvConfig::thesis();
+        expected.sim.contact = musculo::sim::ContactModel::Simbody;
+        assert_eq!(p[0].config.environment.as_ref(), Some(&expected));
+        let walk = gait_env::EnvConfig::from_file(&repo.join("configs/walk_env.toml")).unwrap();
+        assert_eq!(p[27].config.environment.as_ref(), Some(&walk));
+        assert!(
+            p.iter()
+                .all(|p| p.config.ppo.iterations == 700 && p.config.ppo.hidden_width == 228)
+        );
+    }
+
     /// The walking ablation (docs/walking.md): the thesis environment, then the AB06 reference, then
     /// one lever more per row, the last row being configs/walk_env.toml; 3 seeds, 700 iterations.
     #[test]
