@@ -44,7 +44,11 @@ fn main() {
     for mode in ["iid", "categorical", "smooth"] {
         let mut sim = Sim::new(model.clone(), SimConfig::default()).expect("simulator");
         let mut rng = Stream(12345);
-        let (mut steps, evaluated_before) = (0usize, sim.data().substeps_evaluated);
+        let (mut steps, evaluated_before, rejected_before) = (
+            0usize,
+            sim.data().substeps_evaluated,
+            sim.data().substeps_rejected,
+        );
         for episode in 0..20 {
             let frame = (episode * 97) % motion.n_frames();
             sim.reset(&InitialState {
@@ -73,9 +77,12 @@ fn main() {
             }
         }
         let evaluations = sim.data().substeps_evaluated - evaluated_before;
+        let rejected = sim.data().substeps_rejected - rejected_before;
         println!(
-            "{mode:12} {steps:5} control steps, {:.1} substep evaluations per control step",
-            evaluations as f64 / steps as f64
+            "{mode:12} {steps:5} control steps, {:.1} substep evaluations per control step \
+             ({:.0} % rejected tries)",
+            evaluations as f64 / steps as f64,
+            100.0 * rejected as f64 / evaluations as f64
         );
     }
 }

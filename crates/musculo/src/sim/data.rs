@@ -98,12 +98,13 @@ pub struct SimData {
     /// Substeps (pieces included, rejected tries included) evaluated since the simulator was built:
     /// the cost of the adaptive step (tfa backend).
     pub substeps_evaluated: u64,
-    /// Halvings the next substep starts at: one less than the last substep needed (tfa backend).
+    /// Of `substeps_evaluated`, the tries rejected by the error estimate and redone shorter.
+    pub substeps_rejected: u64,
+    /// Halvings of the substep length the next piece of the adaptive step wants (tfa backend; the
+    /// last piece's depth, one less where its error estimate allows).
     pub halving_hint: usize,
-    /// Deepest halving accepted in the current substep (scratch of the adaptive step).
-    pub(crate) deepest_halving: usize,
-    /// Saved integration states of the adaptive substep, one per halving depth (tfa backend).
-    pub(crate) checkpoints: Vec<IntegrationCheckpoint>,
+    /// The integration state before the current piece of the adaptive step (tfa backend).
+    pub(crate) checkpoint: IntegrationCheckpoint,
 }
 
 /// Everything a tfa-backend substep reads and changes, saved so a rejected substep can be redone.
@@ -214,10 +215,10 @@ impl SimData {
             sphere_stiffness: vec![0.0; plan.spheres.len()],
             simbody_contact_differs: false,
             simbody_contact_differences: 0,
-            checkpoints: vec![IntegrationCheckpoint::default(); super::integrate_stage::MAX_DEPTH],
+            checkpoint: IntegrationCheckpoint::default(),
             substeps_evaluated: 0,
+            substeps_rejected: 0,
             halving_hint: 0,
-            deepest_halving: 0,
             sphere_contacts: vec![ContactForce::default(); plan.spheres.len()],
             joint_space: JointSpaceData {
                 mass: vec![0.0; n_f * n_f],
@@ -231,12 +232,10 @@ impl SimData {
                 scratch: plan.dynamics.new_scratch(&plan.kinematics),
             },
         };
-        // Size the checkpoints now so that no step allocates.
-        let mut checkpoints = std::mem::take(&mut data.checkpoints);
-        for checkpoint in &mut checkpoints {
-            checkpoint.save(&data);
-        }
-        data.checkpoints = checkpoints;
+        // Size the checkpoint now so that no step allocates.
+        let mut checkpoint = std::mem::take(&mut data.checkpoint);
+        checkpoint.save(&data);
+        data.checkpoint = checkpoint;
         data
     }
 

@@ -19,18 +19,23 @@
 //! are stable at any substep. Muscle and actuator activation and fibre length keep their
 //! backward-Euler / exact update (`state_stage`), first order but on slow states.
 //!
-//! # Adaptive halving ([`adaptive_substep`])
+//! # Adaptive dyadic pieces ([`dyadic_substep`])
 //!
 //! δ is the difference between the explicit prediction and the implicit solution, so h |δ| estimates
-//! the substep's local position error. Where it exceeds [`super::SimConfig::step_tolerance`] the
-//! substep is redone as two halves, recursively down to 2⁻⁵ h. This resolves what a fixed step
-//! cannot: the prosthetic ankle and knee slamming into their limits at 100–200 rad/s under full
-//! actuator torque (the linearised limit stiffness inside the 10° transition reaches 2.6·10⁴ N·m/rad on
-//! a foot of ≈ 5·10⁻³ kg·m², ω ≈ 2 000 rad/s), fast touchdowns of the light prosthetic foot, and the
-//! force drop of [`super::ContactModel::Simbody`]. Measured (`examples/step_error.rs`, 16 seeded
+//! the substep's local position error. A substep is cut into pieces of h/2ᵈ (d ≤ 5, down to 62.5 µs)
+//! such that every accepted piece's estimate is within [`super::SimConfig::step_tolerance`]; a
+//! rejected piece is redone by as many halvings as its estimate's excess predicts for an error ∝ h³,
+//! and the piece length is carried on (doubled where the last estimate allows), so the step neither
+//! re-tries lengths known to fail nor stays short after a violent phase. This resolves what a fixed
+//! step cannot: the prosthetic ankle and knee slamming into their limits at 100–200 rad/s under full
+//! actuator torque (the linearised limit stiffness inside the 10° transition reaches 2.6·10⁴ N·m/rad
+//! on a foot of ≈ 5·10⁻³ kg·m², ω ≈ 2 000 rad/s), fast touchdowns of the light prosthetic foot, and
+//! the force drop of [`super::ContactModel::Simbody`]. Measured (`examples/step_error.rs`, 16 seeded
 //! 300-ms cases with random excitations per control step, against the same simulator at 80 substeps
-//! and tolerance 10⁻⁶): fixed 5 × 2 ms worst 12°; tolerance 10⁻⁴ worst 0.7° (per-sphere contact),
-//! with ≈ 38 substep evaluations per control step instead of 5 in those violent cases.
+//! and tolerance 10⁻⁶): fixed 5 × 2 ms worst 12°; tolerance 10⁻⁴ worst 0.7° (per-sphere contact).
+//! Cost (`examples/step_cost.rs`): ≈ 26 piece evaluations per control step under i.i.d. random
+//! controls (7 % of them rejected tries), ≈ 12 under smooth ones; the recursive halving this
+//! replaced needed 35.5 (29 % rejected) and 13.5 for the same tolerance on every piece.
 //!
 //! Every force is a function of the state, so the a' of one substep is the a of the next (one force
 //! and mass-matrix evaluation per substep); a control change only changes the activation rates.
@@ -53,50 +58,79 @@ use crate::dynamics::dense::{cholesky_in_place, cholesky_solve_in_place};
 /// default 2-ms substep).
 pub(super) const MAX_DEPTH: usize = 5;
 
-/// The substeps of one control step. Each starts already halved [`SimData::halving_hint`] times —
-/// one halving less than the substep before needed — so a violent phase does not pay for a rejected
-/// full-size try at every substep.
+/// Assumed order of the local error estimate in the piece length (h |δ| ∝ hᵖ; 3 for the trapezoidal
+/// rule on smooth motion), used to predict how many halvings a rejected piece needs and whether the
+/// next piece may be twice as long.
+const ERROR_ORDER: f64 = 3.0;
+
+/// The substeps of one control step, each cut into dyadic pieces by [`dyadic_substep`]. The piece
+/// depth is carried from piece to piece, substep to substep and control step to control step
+/// ([`SimData::halving_hint`]), so a violent phase does not pay for rejected long tries again and
+/// again.
 pub(super) fn control_step(plan: &SimPlan, data: &mut SimData) {
     let h = plan.substep();
     let tolerance = plan.config.step_tolerance;
     for _ in 0..plan.config.substeps {
-        let start = data.halving_hint.min(MAX_DEPTH);
-        data.deepest_halving = start;
-        let pieces = 1usize << start;
-        for _ in 0..pieces {
-            adaptive_substep(plan, data, h / pieces as f64, start, tolerance);
-        }
-        data.halving_hint = data.deepest_halving.saturating_sub(1);
+        dyadic_substep(plan, data, h, tolerance);
     }
 }
 
-/// One substep of `h`, redone as two halves (recursively, up to [`MAX_DEPTH`] halvings) while its
-/// local error estimate exceeds `tolerance`. The decision reads only the state and the forces at it,
-/// so it is deterministic and a restored snapshot continues bit-identically.
-pub(super) fn adaptive_substep(
-    plan: &SimPlan,
-    data: &mut SimData,
-    h: f64,
-    depth: usize,
-    tolerance: f64,
-) {
-    let can_halve = depth < MAX_DEPTH;
-    if can_halve {
-        let mut checkpoint = std::mem::take(&mut data.checkpoints[depth]);
-        checkpoint.save(data);
-        data.checkpoints[depth] = checkpoint;
+/// One substep of `h` as a sequence of pieces of h/2ᵈ, d ≤ [`MAX_DEPTH`], each starting on a
+/// multiple of its own length (so pieces tile the substep exactly). A piece whose local error
+/// estimate exceeds `tolerance` (or is NaN: a singular solve) is redone shorter: by as many halvings
+/// as the estimate's excess predicts for an error ∝ hᵖ ([`ERROR_ORDER`]), at least one. An accepted
+/// piece is followed by one of the same length, or of twice its length where its estimate times 2ᵖ
+/// is within the tolerance and that piece would start on a multiple of its length. Every
+/// accepted piece meets the tolerance (or is at the deepest depth), as with recursive halving.
+///
+/// Every decision reads only the state and the forces at it, so the step is deterministic and a
+/// restored snapshot continues bit-identically.
+pub(super) fn dyadic_substep(plan: &SimPlan, data: &mut SimData, h: f64, tolerance: f64) {
+    // Position in the substep and piece lengths in units of the shortest piece, h / 2^MAX_DEPTH.
+    let end = 1usize << MAX_DEPTH;
+    let mut position = 0;
+    let mut wanted = data.halving_hint.min(MAX_DEPTH);
+    while position < end {
+        // The longest piece allowed here: no longer than wanted, starting on a multiple of itself.
+        let mut depth = wanted;
+        while position % (1usize << (MAX_DEPTH - depth)) != 0 {
+            depth += 1;
+        }
+        let can_halve = depth < MAX_DEPTH;
+        if can_halve {
+            let mut checkpoint = std::mem::take(&mut data.checkpoint);
+            checkpoint.save(data);
+            data.checkpoint = checkpoint;
+        }
+        let piece = h / (1usize << depth) as f64;
+        let error = substep(plan, data, piece);
+        if can_halve && (error > tolerance || error.is_nan()) {
+            data.substeps_rejected += 1;
+            let checkpoint = std::mem::take(&mut data.checkpoint);
+            checkpoint.restore(data);
+            data.checkpoint = checkpoint;
+            wanted = depth + halvings_needed(error, tolerance).clamp(1, MAX_DEPTH - depth);
+            continue;
+        }
+        position += 1usize << (MAX_DEPTH - depth);
+        wanted = depth;
+        let longer_passes = error * 2f64.powf(ERROR_ORDER) <= tolerance;
+        if depth > 0 && longer_passes {
+            wanted = depth - 1;
+        }
     }
-    let error = substep(plan, data, h);
-    // (A NaN error — a singular solve — is also redone smaller.)
-    if can_halve && (error > tolerance || error.is_nan()) {
-        let checkpoint = std::mem::take(&mut data.checkpoints[depth]);
-        checkpoint.restore(data);
-        data.checkpoints[depth] = checkpoint;
-        adaptive_substep(plan, data, 0.5 * h, depth + 1, tolerance);
-        adaptive_substep(plan, data, 0.5 * h, depth + 1, tolerance);
-    } else {
-        data.deepest_halving = data.deepest_halving.max(depth);
+    data.halving_hint = wanted;
+}
+
+/// Halvings that bring an error estimate `error` to `tolerance` if it scales as hᵖ
+/// ([`ERROR_ORDER`]); [`MAX_DEPTH`] for a NaN or infinite estimate.
+fn halvings_needed(error: f64, tolerance: f64) -> usize {
+    let ratio = error / tolerance;
+    if !ratio.is_finite() {
+        return MAX_DEPTH;
     }
+    // (ratio > 1 here; the cast saturates and the caller clamps)
+    (ratio.log2() / ERROR_ORDER).ceil().max(1.0) as usize
 }
 
 /// One substep of length `h` (see the module doc); returns its local error estimate, the largest
