@@ -40,6 +40,14 @@ pub fn active_force_length_derivative(l_fibre_norm: f64, kshape_active: f64) -> 
     -2.0 * x / kshape_active * (-x * x / kshape_active).exp()
 }
 
+/// (f_L, d f_L / d l̃) together, from one exponential: bit-identical to [`active_force_length`] and
+/// [`active_force_length_derivative`] (what the muscle stages call at every substep).
+pub fn active_force_length_with_derivative(l_fibre_norm: f64, kshape_active: f64) -> (f64, f64) {
+    let x = l_fibre_norm - 1.0;
+    let f = (-x * x / kshape_active).exp();
+    (f, -2.0 * x / kshape_active * f)
+}
+
 // ---------------------------------------------------------------------------------------------
 // Passive force–length (Thelen 2003, Eq. 4, OpenSim 4 variant)
 // ---------------------------------------------------------------------------------------------
@@ -77,6 +85,25 @@ pub fn passive_force_length_derivative(
         kshape_passive / fmax_muscle_strain * e / (kshape_passive.exp() - 1.0)
     } else {
         0.0
+    }
+}
+
+/// (f_PE, d f_PE / d l̃) together, from two exponentials instead of four: bit-identical to
+/// [`passive_force_length`] and [`passive_force_length_derivative`].
+pub fn passive_force_length_with_derivative(
+    l_fibre_norm: f64,
+    fmax_muscle_strain: f64,
+    kshape_passive: f64,
+) -> (f64, f64) {
+    if l_fibre_norm > 1.0 {
+        let e = (kshape_passive * (l_fibre_norm - 1.0) / fmax_muscle_strain).exp();
+        let denominator = kshape_passive.exp() - 1.0;
+        (
+            (e - 1.0) / denominator,
+            kshape_passive / fmax_muscle_strain * e / denominator,
+        )
+    } else {
+        (0.0, 0.0)
     }
 }
 
@@ -144,6 +171,23 @@ pub fn tendon_force_derivative(strain: f64, curve: &TendonCurve) -> f64 {
             * (curve.k_toe * strain / curve.e_toe).exp()
     } else {
         0.0
+    }
+}
+
+/// (f_T, d f_T / d ε) together, from two exponentials instead of four: bit-identical to
+/// [`tendon_force`] and [`tendon_force_derivative`].
+pub fn tendon_force_with_derivative(strain: f64, curve: &TendonCurve) -> (f64, f64) {
+    if strain > curve.e_toe {
+        (
+            curve.k_lin * (strain - curve.e_toe) + curve.f_toe,
+            curve.k_lin,
+        )
+    } else if strain > 0.0 {
+        let scale = curve.f_toe / (curve.k_toe.exp() - 1.0);
+        let e = (curve.k_toe * strain / curve.e_toe).exp();
+        (scale * (e - 1.0), scale * (curve.k_toe / curve.e_toe) * e)
+    } else {
+        (0.0, 0.0)
     }
 }
 
@@ -325,6 +369,45 @@ mod tests {
             assert!(
                 (active_force_length_derivative(l, 0.45) - d).abs() < 1e-8,
                 "l = {l}"
+            );
+        }
+    }
+
+    #[test]
+    fn fused_curves_equal_the_separate_ones_bit_for_bit() {
+        let tendon = TendonCurve::new(0.033);
+        for k in 0..=400 {
+            let l = 0.3 + 0.004 * k as f64;
+            let (f, df) = active_force_length_with_derivative(l, 0.45);
+            assert_eq!(
+                f.to_bits(),
+                active_force_length(l, 0.45).to_bits(),
+                "f_L({l})"
+            );
+            assert_eq!(
+                df.to_bits(),
+                active_force_length_derivative(l, 0.45).to_bits()
+            );
+            let (f, df) = passive_force_length_with_derivative(l, 0.6, 4.0);
+            assert_eq!(
+                f.to_bits(),
+                passive_force_length(l, 0.6, 4.0).to_bits(),
+                "f_PE({l})"
+            );
+            assert_eq!(
+                df.to_bits(),
+                passive_force_length_derivative(l, 0.6, 4.0).to_bits()
+            );
+            let strain = -0.01 + 0.0002 * k as f64;
+            let (f, df) = tendon_force_with_derivative(strain, &tendon);
+            assert_eq!(
+                f.to_bits(),
+                tendon_force(strain, &tendon).to_bits(),
+                "f_T({strain})"
+            );
+            assert_eq!(
+                df.to_bits(),
+                tendon_force_derivative(strain, &tendon).to_bits()
             );
         }
     }

@@ -18,9 +18,8 @@
 //! [`super::curves`]).
 
 use super::curves::{
-    MIN_ACTIVE_FORCE_NORM, active_force_length, active_force_length_derivative,
-    fibre_velocity_norm, passive_force_length, passive_force_length_derivative, tendon_force,
-    tendon_force_derivative,
+    MIN_ACTIVE_FORCE_NORM, active_force_length_with_derivative, fibre_velocity_norm,
+    passive_force_length_with_derivative, tendon_force_with_derivative,
 };
 use super::derived::ThelenMuscle;
 
@@ -106,11 +105,12 @@ pub fn muscle_outputs(
     let (sin_phi, cos_phi) = phi.sin_cos();
     let tl = pen.tendon_length(cos_phi, lce, mtu_length);
     let strain = tl / p.tendon_slack_length - 1.0;
-    let fal = active_force_length(lce_norm, p.kshape_active);
-    let fpe = passive_force_length(lce_norm, p.fmax_muscle_strain, p.kshape_passive);
+    let (fal, dfal) = active_force_length_with_derivative(lce_norm, p.kshape_active);
+    let (fpe, dfpe) =
+        passive_force_length_with_derivative(lce_norm, p.fmax_muscle_strain, p.kshape_passive);
 
     // Velocity info: invert force–velocity at fibre/tendon equilibrium.
-    let fse = tendon_force(strain, &d.tendon);
+    let (fse, dfse) = tendon_force_with_derivative(strain, &d.tendon);
     let a_fal_fv = fse / cos_phi - fpe;
     let a_fl = (a * fal).max(MIN_ACTIVE_FORCE_NORM);
     let mut fv = a_fal_fv / a_fl;
@@ -135,11 +135,8 @@ pub fn muscle_outputs(
     } else {
         let active = a * fal * fv * fiso;
         let total = (a * fal * fv + fpe) * fiso;
-        let dfal = active_force_length_derivative(lce_norm, p.kshape_active);
-        let dfpe =
-            passive_force_length_derivative(lce_norm, p.fmax_muscle_strain, p.kshape_passive);
         let k_fibre = (a * fv * dfal + dfpe) * fiso / p.optimal_fiber_length;
-        let k_tendon = tendon_force_derivative(strain, &d.tendon) * fiso / p.tendon_slack_length;
+        let k_tendon = dfse * fiso / p.tendon_slack_length;
         (active, total, k_fibre, k_tendon)
     };
 
@@ -194,9 +191,10 @@ pub fn fibre_velocity_and_slope(
     let cos_phi = phi.cos();
     let tl = pen.tendon_length(cos_phi, lce, mtu_length);
     let strain = tl / p.tendon_slack_length - 1.0;
-    let fal = active_force_length(lce_norm, p.kshape_active);
-    let fpe = passive_force_length(lce_norm, p.fmax_muscle_strain, p.kshape_passive);
-    let fse = tendon_force(strain, &d.tendon);
+    let (fal, dfal) = active_force_length_with_derivative(lce_norm, p.kshape_active);
+    let (fpe, dfpe) =
+        passive_force_length_with_derivative(lce_norm, p.fmax_muscle_strain, p.kshape_passive);
+    let (fse, dfse) = tendon_force_with_derivative(strain, &d.tendon);
     let f = fse / cos_phi - fpe;
     let fvc = &d.force_velocity;
     let v_norm = fibre_velocity_norm(a, fal, f, fvc);
@@ -209,11 +207,10 @@ pub fn fibre_velocity_and_slope(
     let sin_phi = phi.sin();
     let dtl_dl = -cos_phi + lce * sin_phi * dphi_dl;
     let dinvcos_dl = sin_phi / (cos_phi * cos_phi) * dphi_dl;
-    let dfse_dl = tendon_force_derivative(strain, &d.tendon) * dtl_dl / p.tendon_slack_length;
-    let dfpe_dl =
-        passive_force_length_derivative(lce_norm, p.fmax_muscle_strain, p.kshape_passive) / lopt;
+    let dfse_dl = dfse * dtl_dl / p.tendon_slack_length;
+    let dfpe_dl = dfpe / lopt;
     let df_dl = dfse_dl / cos_phi + fse * dinvcos_dl - dfpe_dl;
-    let dfal_dl = active_force_length_derivative(lce_norm, p.kshape_active) / lopt;
+    let dfal_dl = dfal / lopt;
     let dv_df = super::curves::fibre_velocity_norm_derivative(a, fal, f, fvc);
     let dv_dafl = super::curves::fibre_velocity_norm_derivative_afl(a, fal, f, fvc);
     // a·f_L below the guard is constant, so its derivative is 0 there.
@@ -230,6 +227,7 @@ pub fn fibre_velocity_and_slope(
 mod tests {
     use super::*;
     use crate::muscle::ThelenParams;
+    use crate::muscle::curves::tendon_force;
 
     fn soleus() -> ThelenMuscle {
         ThelenMuscle::new(ThelenParams {
