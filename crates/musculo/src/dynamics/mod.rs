@@ -318,7 +318,6 @@ impl JointSpaceDynamics {
         assert_eq!(out.len(), self.n_coordinates, "bias_forces: wrong length");
         let origin = state.pose(layout.root).translation;
         kinematics.velocity_product_motion(
-            q,
             qdot,
             state,
             &origin,

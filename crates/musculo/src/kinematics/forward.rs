@@ -84,14 +84,17 @@ struct Axis {
 }
 
 impl Axis {
-    /// Amount (rad or m) and its derivative with respect to the axis' coordinate.
-    fn amount(&self, q: &[f64]) -> (f64, f64) {
+    /// Amount (rad or m) and its first and second derivatives with respect to the axis' coordinate.
+    fn amount_and_second_derivative(&self, q: &[f64]) -> (f64, f64, f64) {
         if let Some(v) = self.fixed_amount {
-            return (v, 0.0);
+            return (v, 0.0, 0.0);
         }
         let x = self.coordinate.map_or(0.0, |c| q[c]);
-        let [v, d, _] = self.function.eval(x);
-        (v, if self.coordinate.is_some() { d } else { 0.0 })
+        let [v, d, dd] = self.function.eval(x);
+        match self.coordinate {
+            Some(_) => (v, d, dd),
+            None => (v, 0.0, 0.0),
+        }
     }
 }
 
@@ -162,6 +165,22 @@ pub struct KinematicsState {
     poses: Vec<Pose>,
     angular: Vec<Vector3<f64>>,
     linear: Vec<Vector3<f64>>,
+    /// Per joint (model joint order), what [`Kinematics::velocity_product_motion`] needs of the
+    /// configuration, kept from the update so that it evaluates no axis function or rotation again.
+    joint_motion: Vec<JointMotion>,
+}
+
+/// One joint's configuration-dependent terms of its relative motion, from [`Kinematics::update`].
+#[derive(Debug, Clone, Copy, Default)]
+struct JointMotion {
+    /// `X_GF`: the joint frame on the parent, in ground.
+    frame: Pose,
+    /// `p` of `X_FM`: the child joint frame's origin in F.
+    translation: Vector3<f64>,
+    /// Each rotation axis in F as turned by the rotations before it (zero for constant axes).
+    rotation_axes: [Vector3<f64>; 3],
+    /// Each axis' (∂f/∂q, ∂²f/∂q²), rotations then translations (zero for constant axes).
+    derivatives: [[f64; 2]; 6],
 }
 
 /// A body's Jacobian: for each listed coordinate, `∂ω/∂q̇` and `∂v_origin/∂q̇` (ground frame).
@@ -347,7 +366,8 @@ impl Kinematics {
 
     /// Spatial velocity `V_b` and velocity-product spatial acceleration `A_b = J̇_b q̇` (q̈ = 0) of every
     /// body about the fixed point `origin`, ground axes (Featherstone 2008, §2: the velocity of the
-    /// body-fixed point at `origin`, not of the body origin). Needs `state` at `q`. Recursively, per
+    /// body-fixed point at `origin`, not of the body origin), at the configuration of the last
+    /// [`Kinematics::update`] of `state` (whose axis derivatives and frames it reuses). Recursively, per
     /// joint with parent P: `V_C = V_P + S`, `A_C = A_P + V_P ×ₘ S + Ṡ|_F`, S the joint's relative
     /// spatial velocity and `Ṡ|_F` its rate with the parent frame F held, from the axis functions'
     /// first and second derivatives — the analytic form of the difference along `q + ε q̇` that
@@ -357,7 +377,6 @@ impl Kinematics {
     /// If a slice has the wrong length.
     pub fn velocity_product_motion(
         &self,
-        q: &[f64],
         qdot: &[f64],
         state: &KinematicsState,
         origin: &Vector3<f64>,
@@ -366,8 +385,8 @@ impl Kinematics {
     ) {
         let n = self.n_bodies();
         assert!(
-            q.len() == self.n_coordinates
-                && qdot.len() == self.n_coordinates
+            qdot.len() == self.n_coordinates
+                && state.joint_motion.len() == self.joints.len()
                 && velocities.len() == n
                 && accelerations.len() == n,
             "velocity_product_motion: wrong lengths"
@@ -376,7 +395,7 @@ impl Kinematics {
             velocities[0] = SpatialVelocity::default();
             accelerations[0] = SpatialVelocity::default();
         }
-        for joint in &self.joints {
+        for (joint, motion) in self.joints.iter().zip(&state.joint_motion) {
             let (vp, ap) = (velocities[joint.parent], accelerations[joint.parent]);
             if joint.fixed.is_some() {
                 velocities[joint.child] = vp;
@@ -385,37 +404,29 @@ impl Kinematics {
             }
             // In F: angular velocity w and its rate dw (F held) of the rotation sequence, origin
             // velocity p_dot and velocity-product acceleration p_ddot of the translations.
-            let mut partial = Matrix3::identity();
             let (mut w, mut dw) = (Vector3::zeros(), Vector3::zeros());
-            for axis in &joint.rotations {
-                if let Some(r) = &axis.fixed_rotation {
-                    partial *= r;
+            for (k, axis) in joint.rotations.iter().enumerate() {
+                if axis.fixed_rotation.is_some() {
                     continue;
                 }
-                let x = axis.coordinate.map_or(0.0, |c| q[c]);
                 let rate = axis.coordinate.map_or(0.0, |c| qdot[c]);
-                let [angle, d, dd] = axis.function.eval(x);
-                let axis_f = partial * axis.axis;
+                let [d, dd] = motion.derivatives[k];
+                let axis_f = motion.rotation_axes[k];
                 // The axis turns with the rotations before it (body-fixed sequence).
                 dw += w.cross(&axis_f) * (d * rate) + axis_f * (dd * rate * rate);
                 w += axis_f * (d * rate);
-                partial *= axis_rotation(&axis.axis, angle);
             }
-            let (mut p, mut p_dot, mut p_ddot) =
-                (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
-            for axis in &joint.translations {
-                if let Some(v) = axis.fixed_amount {
-                    p += axis.axis * v;
+            let (mut p_dot, mut p_ddot) = (Vector3::zeros(), Vector3::zeros());
+            for (k, axis) in joint.translations.iter().enumerate() {
+                if axis.fixed_amount.is_some() {
                     continue;
                 }
-                let x = axis.coordinate.map_or(0.0, |c| q[c]);
                 let rate = axis.coordinate.map_or(0.0, |c| qdot[c]);
-                let [v, d, dd] = axis.function.eval(x);
-                p += axis.axis * v;
+                let [d, dd] = motion.derivatives[3 + k];
                 p_dot += axis.axis * (d * rate);
                 p_ddot += axis.axis * (dd * rate * rate);
             }
-            let x_gf = joint.parent_frame.after(&state.poses[joint.parent]);
+            let (x_gf, p) = (motion.frame, motion.translation);
             let r_f = x_gf.rotation;
             let to_origin = origin - (x_gf.translation + r_f * p);
             let (w_g, dw_g, p_dot_g) = (r_f * w, r_f * dw, r_f * p_dot);
@@ -494,6 +505,7 @@ impl Kinematics {
             poses: vec![Pose::IDENTITY; self.n_bodies()],
             angular: vec![Vector3::zeros(); self.columns.len()],
             linear: vec![Vector3::zeros(); self.columns.len()],
+            joint_motion: vec![JointMotion::default(); self.joints.len()],
         }
     }
 
@@ -551,7 +563,7 @@ impl Kinematics {
         }
         // Joint-local velocity directions in F: (column, angular, linear) per axis, rotations then translations.
         let mut local: LocalRates = [(0, Vector3::zeros(), Vector3::zeros()); 6];
-        for joint in &self.joints {
+        for (joint, motion) in self.joints.iter().zip(state.joint_motion.iter_mut()) {
             let x_gp = state.poses[joint.parent];
             let (p, c) = (joint.parent, joint.child);
             let (ps, pn) = (self.column_start[p], self.column_count[p]);
@@ -560,7 +572,10 @@ impl Kinematics {
                 Some(x_pb) => (x_gp, x_gp.compose(x_pb), Vector3::zeros()),
                 None => {
                     let x_gf = joint.parent_frame.after(&x_gp);
-                    let x_gm = x_gf.compose(&joint.joint_transform(q, Some(&mut local)));
+                    let x_fm = joint.joint_transform(q, Some((&mut local, &mut *motion)));
+                    motion.frame = x_gf;
+                    motion.translation = x_fm.translation;
+                    let x_gm = x_gf.compose(&x_fm);
                     (
                         x_gf,
                         joint.child_frame_inverse.after(&x_gm),
@@ -640,21 +655,31 @@ type LocalRates = [(usize, Vector3<f64>, Vector3<f64>); 6];
 
 impl JointKinematics {
     /// `X_FM(q)`; with `local`, also writes each axis' `(column, ∂ω_F/∂q, ∂p_F/∂q)` for the axis'
-    /// coordinate (rotations then translations; zero for constant axes).
-    fn joint_transform(&self, q: &[f64], mut local: Option<&mut LocalRates>) -> Pose {
+    /// coordinate (rotations then translations; zero for constant axes) and the rotation axes and
+    /// function derivatives of [`JointMotion`].
+    fn joint_transform(
+        &self,
+        q: &[f64],
+        mut local: Option<(&mut LocalRates, &mut JointMotion)>,
+    ) -> Pose {
         let mut rotation = Matrix3::identity();
         for (k, axis) in self.rotations.iter().enumerate() {
             match &axis.fixed_rotation {
                 Some(r) => {
-                    if let Some(l) = local.as_deref_mut() {
+                    if let Some((l, m)) = local.as_mut() {
                         l[k] = (axis.column, Vector3::zeros(), Vector3::zeros());
+                        m.rotation_axes[k] = Vector3::zeros();
+                        m.derivatives[k] = [0.0; 2];
                     }
                     rotation *= r;
                 }
                 None => {
-                    let (angle, rate) = axis.amount(q);
-                    if let Some(l) = local.as_deref_mut() {
-                        l[k] = (axis.column, rotation * axis.axis * rate, Vector3::zeros());
+                    let (angle, rate, second) = axis.amount_and_second_derivative(q);
+                    if let Some((l, m)) = local.as_mut() {
+                        let axis_f = rotation * axis.axis;
+                        l[k] = (axis.column, axis_f * rate, Vector3::zeros());
+                        m.rotation_axes[k] = axis_f;
+                        m.derivatives[k] = [rate, second];
                     }
                     rotation *= axis_rotation(&axis.axis, angle);
                 }
@@ -662,10 +687,11 @@ impl JointKinematics {
         }
         let mut translation = Vector3::zeros();
         for (k, axis) in self.translations.iter().enumerate() {
-            let (amount, rate) = axis.amount(q);
+            let (amount, rate, second) = axis.amount_and_second_derivative(q);
             translation += axis.axis * amount;
-            if let Some(l) = local.as_deref_mut() {
+            if let Some((l, m)) = local.as_mut() {
                 l[3 + k] = (axis.column, Vector3::zeros(), axis.axis * rate);
+                m.derivatives[3 + k] = [rate, second];
             }
         }
         Pose {
