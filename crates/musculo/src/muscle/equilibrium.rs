@@ -22,7 +22,7 @@ use super::curves::{
     passive_force_length, passive_force_length_derivative, tendon_force, tendon_force_derivative,
 };
 use super::derived::ThelenMuscle;
-use super::state::fibre_velocity_and_slope;
+use super::state::{FibreLengthTerms, fibre_length_terms, fibre_velocity_and_slope_from_terms};
 use super::{SIGNIFICANT_REAL, SQRT_EPS};
 
 /// OpenSim's iteration limit for the equilibrium Newton solve (`computeInitialFiberEquilibrium`).
@@ -368,6 +368,33 @@ pub fn integrate_fibre_implicit_from(
     h: f64,
     guess: f64,
 ) -> Result<f64, FibreStepError> {
+    let mut last = FibreLengthTerms::default();
+    integrate_fibre_implicit_keeping_terms(
+        muscle,
+        activation_next,
+        fibre_length,
+        mtu_length_next,
+        mtu_speed_next,
+        h,
+        guess,
+        &mut last,
+    )
+}
+
+/// [`integrate_fibre_implicit_from`], also leaving in `last` the terms of the last residual it
+/// evaluated — those of the returned length unless `last.inputs` say otherwise — so the caller can
+/// build the muscle's outputs there without evaluating the curves again.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn integrate_fibre_implicit_keeping_terms(
+    muscle: &ThelenMuscle,
+    activation_next: f64,
+    fibre_length: f64,
+    mtu_length_next: f64,
+    mtu_speed_next: f64,
+    h: f64,
+    guess: f64,
+    last: &mut FibreLengthTerms,
+) -> Result<f64, FibreStepError> {
     let inputs_finite = activation_next.is_finite()
         && fibre_length.is_finite()
         && mtu_length_next.is_finite()
@@ -388,8 +415,9 @@ pub fn integrate_fibre_implicit_from(
         return Ok(l0);
     }
     let tol = FIBRE_STEP_TOLERANCE * muscle.params.optimal_fiber_length;
-    let residual = |l: f64| {
-        let (v, dv) = fibre_velocity_and_slope(muscle, activation_next, l, mtu_length_next);
+    let mut residual = |l: f64| {
+        *last = fibre_length_terms(muscle, activation_next, l, mtu_length_next);
+        let (v, dv) = fibre_velocity_and_slope_from_terms(muscle, last);
         (l - l0 - h * v, 1.0 - h * dv)
     };
 

@@ -82,22 +82,44 @@ pub struct MuscleOutputs {
     pub fibre_state_clamped: bool,
 }
 
-/// Evaluate the muscle at (`activation`, `fibre_length`) on a path of length `mtu_length` (m)
-/// lengthening at `mtu_speed` (m/s). Pure; never panics; finite for finite inputs with
-/// `fibre_length` > 0 or a pennated muscle.
-pub fn muscle_outputs(
+/// The length-dependent terms shared by [`muscle_outputs`] and [`fibre_velocity_and_slope`] at one
+/// (a, lᴹ, l^MT), so that the fibre integrator's last residual can give the muscle's outputs
+/// without evaluating the curves again (`crate::sim`'s state stage).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct FibreLengthTerms {
+    /// (activation, fibre length, MTU length) as given, before any clamping.
+    pub(crate) inputs: [f64; 3],
+    a: f64,
+    lce: f64,
+    lce_norm: f64,
+    phi: f64,
+    sin_phi: f64,
+    cos_phi: f64,
+    tl: f64,
+    strain: f64,
+    fal: f64,
+    dfal: f64,
+    fpe: f64,
+    dfpe: f64,
+    fse: f64,
+    dfse: f64,
+    /// a f_L f_V = f_T / cos α − f_PE.
+    a_fal_fv: f64,
+    v_norm: f64,
+    /// OpenSim's clamped fibre state: at lᴹ_min and shortening.
+    clamped: bool,
+}
+
+/// The terms of [`FibreLengthTerms`] at (`activation`, `fibre_length`, `mtu_length`).
+pub(crate) fn fibre_length_terms(
     muscle: &ThelenMuscle,
     activation: f64,
     fibre_length: f64,
     mtu_length: f64,
-    mtu_speed: f64,
-) -> MuscleOutputs {
+) -> FibreLengthTerms {
     let p = &muscle.params;
     let d = &muscle.derived;
     let pen = &d.pennation;
-    let fiso = p.max_isometric_force;
-
-    // Length info.
     let a = muscle.clamp_activation(activation);
     let lce = pen.clamp_fiber_length(fibre_length);
     let lce_norm = lce / p.optimal_fiber_length;
@@ -108,19 +130,65 @@ pub fn muscle_outputs(
     let (fal, dfal) = active_force_length_with_derivative(lce_norm, p.kshape_active);
     let (fpe, dfpe) =
         passive_force_length_with_derivative(lce_norm, p.fmax_muscle_strain, p.kshape_passive);
-
-    // Velocity info: invert force–velocity at fibre/tendon equilibrium.
+    // Velocity: invert force–velocity at fibre/tendon equilibrium.
     let (fse, dfse) = tendon_force_with_derivative(strain, &d.tendon);
     let a_fal_fv = fse / cos_phi - fpe;
-    let a_fl = (a * fal).max(MIN_ACTIVE_FORCE_NORM);
-    let mut fv = a_fal_fv / a_fl;
-    let mut v_norm = fibre_velocity_norm(a, fal, a_fal_fv, &d.force_velocity);
+    let v_norm = fibre_velocity_norm(a, fal, a_fal_fv, &d.force_velocity);
+    FibreLengthTerms {
+        inputs: [activation, fibre_length, mtu_length],
+        a,
+        lce,
+        lce_norm,
+        phi,
+        sin_phi,
+        cos_phi,
+        tl,
+        strain,
+        fal,
+        dfal,
+        fpe,
+        dfpe,
+        fse,
+        dfse,
+        a_fal_fv,
+        v_norm,
+        clamped: fibre_length <= pen.minimum_fiber_length && v_norm <= 0.0,
+    }
+}
+
+/// Evaluate the muscle at (`activation`, `fibre_length`) on a path of length `mtu_length` (m)
+/// lengthening at `mtu_speed` (m/s). Pure; never panics; finite for finite inputs with
+/// `fibre_length` > 0 or a pennated muscle.
+pub fn muscle_outputs(
+    muscle: &ThelenMuscle,
+    activation: f64,
+    fibre_length: f64,
+    mtu_length: f64,
+    mtu_speed: f64,
+) -> MuscleOutputs {
+    let terms = fibre_length_terms(muscle, activation, fibre_length, mtu_length);
+    muscle_outputs_from_terms(muscle, &terms, mtu_speed)
+}
+
+/// [`muscle_outputs`] from the terms at its (activation, fibre length, MTU length).
+pub(crate) fn muscle_outputs_from_terms(
+    muscle: &ThelenMuscle,
+    t: &FibreLengthTerms,
+    mtu_speed: f64,
+) -> MuscleOutputs {
+    let p = &muscle.params;
+    let d = &muscle.derived;
+    let pen = &d.pennation;
+    let fiso = p.max_isometric_force;
+    let (a, lce, sin_phi, cos_phi) = (t.a, t.lce, t.sin_phi, t.cos_phi);
+    let a_fl = (a * t.fal).max(MIN_ACTIVE_FORCE_NORM);
+    let mut fv = t.a_fal_fv / a_fl;
+    let mut v_norm = t.v_norm;
     let mut v = v_norm * d.max_fiber_velocity;
-    let mut dphi = pen.pennation_angular_velocity(phi.tan(), lce, v);
+    let mut dphi = pen.pennation_angular_velocity(t.phi.tan(), lce, v);
     let mut v_along = pen.fiber_velocity_along_tendon(lce, v, sin_phi, cos_phi, dphi);
     let mut v_tendon = pen.tendon_velocity(cos_phi, sin_phi, dphi, lce, v, mtu_speed);
-    let clamped = fibre_length <= pen.minimum_fiber_length && v_norm <= 0.0;
-    if clamped {
+    if t.clamped {
         v = 0.0;
         v_along = 0.0;
         v_norm = 0.0;
@@ -130,29 +198,29 @@ pub fn muscle_outputs(
     }
 
     // Dynamics info.
-    let (active, total, fibre_stiffness, tendon_stiffness) = if clamped {
+    let (active, total, fibre_stiffness, tendon_stiffness) = if t.clamped {
         (0.0, 0.0, 0.0, 0.0)
     } else {
-        let active = a * fal * fv * fiso;
-        let total = (a * fal * fv + fpe) * fiso;
-        let k_fibre = (a * fv * dfal + dfpe) * fiso / p.optimal_fiber_length;
-        let k_tendon = dfse * fiso / p.tendon_slack_length;
+        let active = a * t.fal * fv * fiso;
+        let total = (a * t.fal * fv + t.fpe) * fiso;
+        let k_fibre = (a * fv * t.dfal + t.dfpe) * fiso / p.optimal_fiber_length;
+        let k_tendon = t.dfse * fiso / p.tendon_slack_length;
         (active, total, k_fibre, k_tendon)
     };
 
     MuscleOutputs {
         activation: a,
         fibre_length: lce,
-        fibre_length_norm: lce_norm,
+        fibre_length_norm: t.lce_norm,
         fibre_length_along_tendon: lce * cos_phi,
-        pennation_angle: phi,
+        pennation_angle: t.phi,
         cos_pennation: cos_phi,
-        mtu_length,
+        mtu_length: t.inputs[2],
         mtu_speed,
-        tendon_length: tl,
-        tendon_strain: strain,
-        active_force_length_multiplier: fal,
-        passive_force_multiplier: fpe,
+        tendon_length: t.tl,
+        tendon_strain: t.strain,
+        active_force_length_multiplier: t.fal,
+        passive_force_multiplier: t.fpe,
         force_velocity_multiplier: fv,
         fibre_velocity: v,
         fibre_velocity_norm: v_norm,
@@ -160,14 +228,14 @@ pub fn muscle_outputs(
         pennation_angular_velocity: dphi,
         tendon_velocity: v_tendon,
         active_fibre_force: active,
-        passive_fibre_force: fpe * fiso,
+        passive_fibre_force: t.fpe * fiso,
         fibre_force: total,
         fibre_force_along_tendon: total * cos_phi,
-        tendon_force: fse * fiso,
-        tendon_force_norm: fse,
+        tendon_force: t.fse * fiso,
+        tendon_force_norm: t.fse,
         fibre_stiffness,
         tendon_stiffness,
-        fibre_state_clamped: clamped,
+        fibre_state_clamped: t.clamped,
     }
 }
 
@@ -180,47 +248,44 @@ pub fn fibre_velocity_and_slope(
     fibre_length: f64,
     mtu_length: f64,
 ) -> (f64, f64) {
+    let terms = fibre_length_terms(muscle, activation, fibre_length, mtu_length);
+    fibre_velocity_and_slope_from_terms(muscle, &terms)
+}
+
+/// [`fibre_velocity_and_slope`] from the terms at its (activation, fibre length, MTU length).
+pub(crate) fn fibre_velocity_and_slope_from_terms(
+    muscle: &ThelenMuscle,
+    t: &FibreLengthTerms,
+) -> (f64, f64) {
     let p = &muscle.params;
     let d = &muscle.derived;
     let pen = &d.pennation;
-    let a = muscle.clamp_activation(activation);
-    let lce = pen.clamp_fiber_length(fibre_length);
-    let lopt = p.optimal_fiber_length;
-    let lce_norm = lce / lopt;
-    let phi = pen.pennation_angle(lce);
-    let cos_phi = phi.cos();
-    let tl = pen.tendon_length(cos_phi, lce, mtu_length);
-    let strain = tl / p.tendon_slack_length - 1.0;
-    let (fal, dfal) = active_force_length_with_derivative(lce_norm, p.kshape_active);
-    let (fpe, dfpe) =
-        passive_force_length_with_derivative(lce_norm, p.fmax_muscle_strain, p.kshape_passive);
-    let (fse, dfse) = tendon_force_with_derivative(strain, &d.tendon);
-    let f = fse / cos_phi - fpe;
-    let fvc = &d.force_velocity;
-    let v_norm = fibre_velocity_norm(a, fal, f, fvc);
-    if fibre_length <= pen.minimum_fiber_length && v_norm <= 0.0 {
+    if t.clamped {
         return (0.0, 0.0);
     }
+    let (a, lce, sin_phi, cos_phi) = (t.a, t.lce, t.sin_phi, t.cos_phi);
+    let lopt = p.optimal_fiber_length;
+    let fvc = &d.force_velocity;
     // d/dlᴹ of the pieces, written through dα/dlᴹ so the capped case (dα/dlᴹ = 0) falls out:
     // dlᵀ/dlᴹ = −cos α + lᴹ sin α dα/dlᴹ (= −1/cos α uncapped), d(1/cos α)/dlᴹ = sin α/cos²α · dα/dlᴹ.
     let dphi_dl = pen.pennation_angle_derivative(lce);
-    let sin_phi = phi.sin();
     let dtl_dl = -cos_phi + lce * sin_phi * dphi_dl;
     let dinvcos_dl = sin_phi / (cos_phi * cos_phi) * dphi_dl;
-    let dfse_dl = dfse * dtl_dl / p.tendon_slack_length;
-    let dfpe_dl = dfpe / lopt;
-    let df_dl = dfse_dl / cos_phi + fse * dinvcos_dl - dfpe_dl;
-    let dfal_dl = dfal / lopt;
-    let dv_df = super::curves::fibre_velocity_norm_derivative(a, fal, f, fvc);
-    let dv_dafl = super::curves::fibre_velocity_norm_derivative_afl(a, fal, f, fvc);
+    let dfse_dl = t.dfse * dtl_dl / p.tendon_slack_length;
+    let dfpe_dl = t.dfpe / lopt;
+    let df_dl = dfse_dl / cos_phi + t.fse * dinvcos_dl - dfpe_dl;
+    let dfal_dl = t.dfal / lopt;
+    let f = t.a_fal_fv;
+    let dv_df = super::curves::fibre_velocity_norm_derivative(a, t.fal, f, fvc);
+    let dv_dafl = super::curves::fibre_velocity_norm_derivative_afl(a, t.fal, f, fvc);
     // a·f_L below the guard is constant, so its derivative is 0 there.
-    let dafl_dl = if a * fal > MIN_ACTIVE_FORCE_NORM {
+    let dafl_dl = if a * t.fal > MIN_ACTIVE_FORCE_NORM {
         a * dfal_dl
     } else {
         0.0
     };
     let slope = (dv_df * df_dl + dv_dafl * dafl_dl) * d.max_fiber_velocity;
-    (v_norm * d.max_fiber_velocity, slope)
+    (t.v_norm * d.max_fiber_velocity, slope)
 }
 
 #[cfg(test)]

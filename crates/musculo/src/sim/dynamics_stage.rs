@@ -13,19 +13,14 @@ pub(super) fn compute(plan: &SimPlan, data: &mut SimData) {
     let n = dynamics.n_free();
     let js = &mut data.joint_space;
     js.mass.fill(0.0);
-    dynamics.add_mass_matrix(
-        &plan.kinematics,
-        &data.kinematics,
-        &mut js.scratch,
-        &mut js.mass,
-    );
-    dynamics.bias_forces(
+    dynamics.add_mass_matrix_and_bias_forces(
         &plan.kinematics,
         &data.q,
         &data.qdot,
         &data.kinematics,
         &data.body_velocities,
         &mut js.scratch,
+        &mut js.mass,
         &mut js.bias,
     );
     for (i, &c) in dynamics.free_coordinates().iter().enumerate() {

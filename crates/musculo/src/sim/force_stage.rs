@@ -12,20 +12,30 @@ use crate::forces::limit_force::limit_force_linearisation;
 use crate::geometry::generalized_forces_from_tension;
 use crate::muscle::muscle_outputs;
 
+/// Whether `data.muscles` already holds the muscle outputs at the current state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum MuscleOutputs {
+    /// Evaluate them here.
+    Evaluate,
+    /// The state stage just set them (`state_stage::advance_muscle_and_actuator_states`).
+    Current,
+}
+
 /// Computes muscle, actuator and limit forces at the current state.
-pub(super) fn compute(plan: &SimPlan, data: &mut SimData) {
+pub(super) fn compute(plan: &SimPlan, data: &mut SimData, muscle_outputs_are: MuscleOutputs) {
     data.tau.fill(0.0);
     for (m, muscle) in plan.muscles.iter().enumerate() {
         let geometry = &data.geometry.muscles[m];
-        let outputs = muscle_outputs(
-            muscle,
-            data.activations[m],
-            data.fibre_lengths[m],
-            geometry.length,
-            geometry.lengthening_speed,
-        );
-        generalized_forces_from_tension(geometry, outputs.tendon_force, &mut data.tau);
-        data.muscles[m] = outputs;
+        if muscle_outputs_are == MuscleOutputs::Evaluate {
+            data.muscles[m] = muscle_outputs(
+                muscle,
+                data.activations[m],
+                data.fibre_lengths[m],
+                geometry.length,
+                geometry.lengthening_speed,
+            );
+        }
+        generalized_forces_from_tension(geometry, data.muscles[m].tendon_force, &mut data.tau);
     }
     for (a, actuator) in plan.model.actuators.iter().enumerate() {
         let state = &mut data.actuators[a];

@@ -43,6 +43,7 @@
 //! ([`report`]); the integration never reads them, so a restored snapshot continues bit-identically.
 
 use super::data::SimData;
+use super::force_stage::MuscleOutputs;
 use super::plan::SimPlan;
 use super::state_stage::{
     advance_muscle_and_actuator_states, restore_states, set_default_activations,
@@ -145,7 +146,7 @@ pub(super) fn substep(plan: &SimPlan, data: &mut SimData, h: f64) -> f64 {
     }
     kinematics_stage::update_from_coordinates(plan, data);
     advance_muscle_and_actuator_states(plan, data, h);
-    evaluate_forces(plan, data);
+    evaluate_forces(plan, data, MuscleOutputs::Current);
     // (M + (h/2) D + (h²/4) K) δ = (h/2) (f − M a)
     let n = plan.dynamics.n_free();
     let free = plan.dynamics.free_coordinates();
@@ -185,8 +186,8 @@ pub(super) fn substep(plan: &SimPlan, data: &mut SimData, h: f64) -> f64 {
 }
 
 /// Force, contact and joint-space dynamics stages at the current (q, q̇).
-fn evaluate_forces(plan: &SimPlan, data: &mut SimData) {
-    force_stage::compute(plan, data);
+fn evaluate_forces(plan: &SimPlan, data: &mut SimData, muscle_outputs_are: MuscleOutputs) {
+    force_stage::compute(plan, data, muscle_outputs_are);
     contact_stage::compute(plan, data);
     dynamics_stage::compute(plan, data);
 }
@@ -195,7 +196,7 @@ fn evaluate_forces(plan: &SimPlan, data: &mut SimData) {
 /// forces) at the current (q, q̇) and muscle and actuator states.
 pub(super) fn report(plan: &SimPlan, data: &mut SimData) {
     kinematics_stage::update_from_coordinates(plan, data);
-    force_stage::compute(plan, data);
+    force_stage::compute(plan, data, MuscleOutputs::Evaluate);
     contact_stage::compute(plan, data);
 }
 
@@ -210,7 +211,7 @@ pub(super) fn reset(
     data.qddot.fill(0.0);
     kinematics_stage::update_from_coordinates(plan, data);
     set_default_activations(plan, data)?;
-    evaluate_forces(plan, data);
+    evaluate_forces(plan, data, MuscleOutputs::Evaluate);
     let n = plan.dynamics.n_free();
     let js = &mut data.joint_space;
     js.system.copy_from_slice(&js.mass);

@@ -27,7 +27,7 @@ pub(super) fn substep(plan: &SimPlan, world: &mut MultibodyWorld, data: &mut Sim
     world.step();
     kinematics_stage::update(plan, world, data, h);
     advance_muscle_and_actuator_states(plan, data, h);
-    force_stage::compute(plan, data);
+    force_stage::compute(plan, data, force_stage::MuscleOutputs::Evaluate);
     contact_stage::compute(plan, data);
 }
 
@@ -104,7 +104,7 @@ pub(super) fn reset(
     kinematics_stage::update_from_coordinates(plan, data);
 
     set_default_activations(plan, data)?;
-    force_stage::compute(plan, data);
+    force_stage::compute(plan, data, force_stage::MuscleOutputs::Evaluate);
     contact_stage::compute(plan, data);
     start_half_step(plan, world, data);
     Ok(())
@@ -157,6 +157,6 @@ pub(super) fn restore(
         *v = v_half + 0.5 * h * *a;
     }
     kinematics_stage::update_from_coordinates(plan, data);
-    force_stage::compute(plan, data);
+    force_stage::compute(plan, data, force_stage::MuscleOutputs::Evaluate);
     contact_stage::compute(plan, data);
 }

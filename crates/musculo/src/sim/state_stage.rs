@@ -7,12 +7,14 @@ use super::data::SimData;
 use super::plan::SimPlan;
 use super::{InitialState, SimError, SimSnapshot};
 use crate::forces::actuator::actuator_activation_step;
-use crate::muscle::{
-    activation_step_implicit, initial_fibre_equilibrium, integrate_fibre_implicit_from,
-};
+use crate::muscle::equilibrium::integrate_fibre_implicit_keeping_terms;
+use crate::muscle::state::{FibreLengthTerms, muscle_outputs_from_terms};
+use crate::muscle::{activation_step_implicit, initial_fibre_equilibrium, muscle_outputs};
 
 /// Advances muscle activation and fibre length by backward Euler, and actuator activation exactly
-/// (control held), over `h` to the configuration in `data` (the end of the substep).
+/// (control held), over `h` to the configuration in `data` (the end of the substep), and sets every
+/// muscle's outputs there (from the fibre solve's last residual where it was evaluated at the new
+/// state, which it nearly always is), so the force stage need not evaluate the muscles again.
 pub(super) fn advance_muscle_and_actuator_states(plan: &SimPlan, data: &mut SimData, h: f64) {
     for (m, muscle) in plan.muscles.iter().enumerate() {
         let a_next = activation_step_implicit(muscle, data.activations[m], data.excitations[m], h);
@@ -22,7 +24,8 @@ pub(super) fn advance_muscle_and_actuator_states(plan: &SimPlan, data: &mut SimD
         let fibre_length = data.fibre_lengths[m];
         // Newton starts from the last state's fibre velocity carried over the step.
         let guess = fibre_length + h * data.muscles[m].fibre_velocity;
-        data.fibre_lengths[m] = integrate_fibre_implicit_from(
+        let mut last = FibreLengthTerms::default();
+        let l_next = integrate_fibre_implicit_keeping_terms(
             muscle,
             a_next,
             fibre_length,
@@ -30,8 +33,22 @@ pub(super) fn advance_muscle_and_actuator_states(plan: &SimPlan, data: &mut SimD
             geometry.lengthening_speed,
             h,
             guess,
+            &mut last,
         )
         .unwrap_or(f64::NAN);
+        data.fibre_lengths[m] = l_next;
+        // (Bitwise input equality: the terms are exactly those `muscle_outputs` would compute.)
+        data.muscles[m] = if last.inputs == [a_next, l_next, geometry.length] {
+            muscle_outputs_from_terms(muscle, &last, geometry.lengthening_speed)
+        } else {
+            muscle_outputs(
+                muscle,
+                a_next,
+                l_next,
+                geometry.length,
+                geometry.lengthening_speed,
+            )
+        };
     }
     for (a, actuator) in plan.model.actuators.iter().enumerate() {
         if let Some(activation) = &actuator.params.activation {
