@@ -129,6 +129,9 @@ pub struct DynamicsScratch {
     columns: Vec<Vector3<f64>>,
     /// Composite inertia of each body's subtree.
     composites: Vec<CompositeInertia>,
+    /// Spatial inertia of each massive body (`JointSpaceDynamics::bodies` order) about the reference
+    /// point, shared by the mass matrix and the bias of one configuration.
+    body_spatial: Vec<CompositeInertia>,
     /// Per free coordinate: its rigid motion (ω, v_O) about the reference point.
     motions: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// Per body: spatial velocity and velocity-product acceleration about the reference point.
@@ -254,6 +257,7 @@ impl JointSpaceDynamics {
             backward: vec![(Vector3::zeros(), Vector3::zeros()); n],
             columns: vec![Vector3::zeros(); self.n_coordinates],
             composites: vec![CompositeInertia::ZERO; kinematics.n_bodies()],
+            body_spatial: vec![CompositeInertia::ZERO; n],
             motions: vec![(Vector3::zeros(), Vector3::zeros()); self.free.len()],
             spatial_velocities: vec![SpatialVelocity::default(); kinematics.n_bodies()],
             spatial_accelerations: vec![SpatialVelocity::default(); kinematics.n_bodies()],
@@ -276,8 +280,63 @@ impl JointSpaceDynamics {
         let n = self.free.len();
         assert_eq!(out.len(), n * n, "add_mass_matrix: wrong matrix size");
         match &self.composite {
-            Some(layout) => self.add_composite_mass_matrix(layout, kinematics, state, scratch, out),
+            Some(layout) => {
+                self.body_spatial_inertias(layout, state, scratch);
+                self.add_composite_mass_matrix(layout, kinematics, state, scratch, out);
+            }
             None => self.add_body_sum_mass_matrix(kinematics, state, scratch, out),
+        }
+    }
+
+    /// [`Self::add_mass_matrix`] into `mass` and [`Self::bias_forces`] into `bias` at one state, the
+    /// bodies' spatial inertias computed once for both (what the simulator's dynamics stage calls).
+    ///
+    /// # Panics
+    /// If a slice has the wrong length.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_mass_matrix_and_bias_forces(
+        &self,
+        kinematics: &Kinematics,
+        q: &[f64],
+        qdot: &[f64],
+        state: &KinematicsState,
+        velocities: &[SpatialVelocity],
+        scratch: &mut DynamicsScratch,
+        mass: &mut [f64],
+        bias: &mut [f64],
+    ) {
+        let n = self.free.len();
+        assert_eq!(mass.len(), n * n, "add_mass_matrix: wrong matrix size");
+        let Some(layout) = &self.composite else {
+            self.add_mass_matrix(kinematics, state, scratch, mass);
+            self.bias_forces(kinematics, q, qdot, state, velocities, scratch, bias);
+            return;
+        };
+        self.body_spatial_inertias(layout, state, scratch);
+        self.add_composite_mass_matrix(layout, kinematics, state, scratch, mass);
+        self.recursive_bias_forces(layout, kinematics, qdot, state, scratch, bias);
+    }
+
+    /// Each massive body's spatial inertia about the root body's origin (ground axes) into
+    /// `scratch.body_spatial`: mass, first moment m (c − O) and J = I_c + m (|r|² E − r rᵀ).
+    fn body_spatial_inertias(
+        &self,
+        layout: &CompositeLayout,
+        state: &KinematicsState,
+        scratch: &mut DynamicsScratch,
+    ) {
+        let origin = state.pose(layout.root).translation;
+        for (spatial, body) in scratch.body_spatial.iter_mut().zip(&self.bodies) {
+            let pose = state.pose(body.body);
+            let r = pose.translation + pose.rotation * body.mass_center - origin;
+            let inertia = pose.rotation * body.inertia * pose.rotation.transpose();
+            let parallel_axis =
+                Matrix3::from_diagonal_element(r.norm_squared()) - r * r.transpose();
+            *spatial = CompositeInertia {
+                mass: body.mass,
+                first_moment: body.mass * r,
+                rotational: inertia + body.mass * parallel_axis,
+            };
         }
     }
 
@@ -315,6 +374,21 @@ impl JointSpaceDynamics {
             );
             return;
         };
+        self.body_spatial_inertias(layout, state, scratch);
+        self.recursive_bias_forces(layout, kinematics, qdot, state, scratch, out);
+    }
+
+    /// The recursive Newton–Euler evaluation of [`Self::bias_forces`], with the bodies' spatial
+    /// inertias already in `scratch` ([`Self::body_spatial_inertias`] at `state`).
+    fn recursive_bias_forces(
+        &self,
+        layout: &CompositeLayout,
+        kinematics: &Kinematics,
+        qdot: &[f64],
+        state: &KinematicsState,
+        scratch: &mut DynamicsScratch,
+        out: &mut [f64],
+    ) {
         assert_eq!(out.len(), self.n_coordinates, "bias_forces: wrong length");
         let origin = state.pose(layout.root).translation;
         kinematics.velocity_product_motion(
@@ -327,17 +401,7 @@ impl JointSpaceDynamics {
         scratch
             .subtree_forces
             .fill((Vector3::zeros(), Vector3::zeros()));
-        for body in &self.bodies {
-            let pose = state.pose(body.body);
-            let r = pose.translation + pose.rotation * body.mass_center - origin;
-            let inertia = pose.rotation * body.inertia * pose.rotation.transpose();
-            let parallel_axis =
-                Matrix3::from_diagonal_element(r.norm_squared()) - r * r.transpose();
-            let spatial = CompositeInertia {
-                mass: body.mass,
-                first_moment: body.mass * r,
-                rotational: inertia + body.mass * parallel_axis,
-            };
+        for (body, spatial) in self.bodies.iter().zip(&scratch.body_spatial) {
             let v = &scratch.spatial_velocities[body.body];
             let a = &scratch.spatial_accelerations[body.body];
             let (l_a, p_a) = spatial.momentum(&a.angular, &a.linear);
@@ -366,7 +430,8 @@ impl JointSpaceDynamics {
         }
     }
 
-    /// The composite-rigid-body evaluation of [`Self::add_mass_matrix`].
+    /// The composite-rigid-body evaluation of [`Self::add_mass_matrix`], with the bodies' spatial
+    /// inertias already in `scratch` ([`Self::body_spatial_inertias`] at `state`).
     fn add_composite_mass_matrix(
         &self,
         layout: &CompositeLayout,
@@ -378,17 +443,8 @@ impl JointSpaceDynamics {
         let n = self.free.len();
         let origin = state.pose(layout.root).translation;
         scratch.composites.fill(CompositeInertia::ZERO);
-        for body in &self.bodies {
-            let pose = state.pose(body.body);
-            let r = pose.translation + pose.rotation * body.mass_center - origin;
-            let inertia = pose.rotation * body.inertia * pose.rotation.transpose();
-            let parallel_axis =
-                Matrix3::from_diagonal_element(r.norm_squared()) - r * r.transpose();
-            scratch.composites[body.body].add(&CompositeInertia {
-                mass: body.mass,
-                first_moment: body.mass * r,
-                rotational: inertia + body.mass * parallel_axis,
-            });
+        for (body, spatial) in self.bodies.iter().zip(&scratch.body_spatial) {
+            scratch.composites[body.body].add(spatial);
         }
         for (parent, child) in layout.joints.iter().rev() {
             let child_inertia = scratch.composites[*child];
@@ -574,6 +630,7 @@ mod tests {
         let mut scratch = dynamics.new_scratch(&kinematics);
         let n = dynamics.n_free();
         let (mut composite, mut sum) = (vec![0.0; n * n], vec![0.0; n * n]);
+        dynamics.body_spatial_inertias(layout, &state, &mut scratch);
         dynamics.add_composite_mass_matrix(
             layout,
             &kinematics,
@@ -697,6 +754,46 @@ mod tests {
             body.inertia = [0.02 * x, 0.015, 0.01 + 0.002 * x, 0.001, -0.002, 0.0005 * x];
         }
         assert_composite_matches_body_sum(&model, &TEST_Q);
+    }
+
+    #[test]
+    fn combined_mass_and_bias_equal_the_separate_evaluations_bit_for_bit() {
+        let model = thesis_model();
+        let (q, qdot) = thesis_state(&model);
+        let kinematics = Kinematics::new(&model).expect("kinematics");
+        let dynamics = JointSpaceDynamics::new(&model, &kinematics);
+        let mut state = kinematics.new_state();
+        kinematics.update(&q, &mut state);
+        let mut velocities = vec![SpatialVelocity::default(); kinematics.n_bodies()];
+        kinematics.body_velocities(&state, &qdot, &mut velocities);
+        let mut scratch = dynamics.new_scratch(&kinematics);
+        let (n, nc) = (dynamics.n_free(), model.coordinates.len());
+        let (mut mass, mut bias) = (vec![0.0; n * n], vec![0.0; nc]);
+        dynamics.add_mass_matrix(&kinematics, &state, &mut scratch, &mut mass);
+        dynamics.bias_forces(
+            &kinematics,
+            &q,
+            &qdot,
+            &state,
+            &velocities,
+            &mut scratch,
+            &mut bias,
+        );
+        let (mut mass_both, mut bias_both) = (vec![0.0; n * n], vec![0.0; nc]);
+        dynamics.add_mass_matrix_and_bias_forces(
+            &kinematics,
+            &q,
+            &qdot,
+            &state,
+            &velocities,
+            &mut scratch,
+            &mut mass_both,
+            &mut bias_both,
+        );
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&mass), bits(&mass_both));
+        assert_eq!(bits(&bias), bits(&bias_both));
+        assert!(mass.iter().any(|&m| m != 0.0) && bias.iter().any(|&b| b != 0.0));
     }
 
     #[test]
