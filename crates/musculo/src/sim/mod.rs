@@ -29,19 +29,19 @@
 //!
 //! # Accuracy and cost
 //!
-//! Against OpenSim 4.6, the tfa backend at its defaults (5 × 2-ms substeps, adaptive halving at
+//! Against OpenSim 4.6, the tfa backend at its defaults (5 × 2-ms substeps, adaptive pieces at
 //! [`DEFAULT_STEP_TOLERANCE`]):
 //!
 //! - the 26 seeded 300-ms cases of `tests/sim_cases_opensim.rs` (imitation frames of every gait phase
 //!   and trained-policy states, random excitations; tolerances 1° / 5 mm / 5 % of m·g·T): with
-//!   [`ContactModel::Simbody`] every case, worst 0.52° / 1.57 mm / 2.31 %; with the default
+//!   [`ContactModel::Simbody`] every case, worst 0.48° / 1.52 mm / 2.09 %; with the default
 //!   [`ContactModel::PerSphere`] every case in which Simbody's early return never fires (9 of 26);
 //! - `tests/sim_opensim.rs` (airborne and contact from frame 0): 0.27° airborne, vertical GRF impulse
 //!   0.10 % / 0.03 % (right / left), pelvis height 0.29 mm.
 //!
-//! Cost: ≈ 8 substep evaluations per control step in calm phases, ≈ 35 under random per-step
-//! excitations (the prosthesis slamming into its limits; `examples/step_error.rs`); `tfa bench`
-//! measures it. The rapier backend is first order (symplectic Euler with implicit Coriolis terms): at
+//! Cost: ≈ 12 piece evaluations per control step under smooth excitations, ≈ 26 under random
+//! per-step excitations (the prosthesis slamming into its limits; `examples/step_cost.rs`); `tfa
+//! bench` measures it. The rapier backend is first order (symplectic Euler with implicit Coriolis terms): at
 //! 40 × 0.25 ms it gives 0.32° / 2.2 % / 1.0 % / 0.14 mm on `tests/sim_opensim.rs`, ≈ 800 steps/s.
 //! Per-case figures and the history of the step: `docs/simulator_fidelity.md`.
 //!
