@@ -179,13 +179,20 @@ impl VecEnv {
 
     /// Seeds environment i with `env_seed(seed, i)` and resets every environment.
     pub fn reset(&mut self, seed: u64) -> Result<&[f32], EnvError> {
+        self.reset_from(seed, 0)
+    }
+
+    /// Seeds environment i with `env_seed(seed, first + i)` and resets every environment: these
+    /// are environments `first..first + num_envs` of a larger set (a rollout worker's share, see
+    /// `ppo::distributed`), seeded as that set's [`VecEnv::reset`] would seed them.
+    pub fn reset_from(&mut self, seed: u64, first: usize) -> Result<&[f32], EnvError> {
         let obs_len = self.obs_len();
         let work = |slots: &mut [Slot]| {
             slots
                 .par_iter_mut()
                 .enumerate()
                 .map(|(i, slot)| {
-                    slot.env.seed(env_seed(seed, i));
+                    slot.env.seed(env_seed(seed, first + i));
                     slot.outcome = None;
                     slot.env.reset().map(|_| ())
                 })

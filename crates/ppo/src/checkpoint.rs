@@ -53,6 +53,17 @@ fn same_shapes(a: &Mlp, b: &Mlp) -> bool {
 impl Trainer {
     /// Writes a checkpoint of the current state to `path` (atomically).
     pub fn save_checkpoint(&self, env: &dyn VecEnvironment, path: &Path) -> Result<(), PpoError> {
+        self.write_checkpoint(env.snapshot(), path)
+    }
+
+    /// Writes a checkpoint without an environment snapshot (a [`Trainer::learner`], whose
+    /// environments live in the workers): resuming it resets the environments (see the module
+    /// docs).
+    pub fn save_checkpoint_without_env(&self, path: &Path) -> Result<(), PpoError> {
+        self.write_checkpoint(None, path)
+    }
+
+    fn write_checkpoint(&self, snapshot: Option<Vec<u8>>, path: &Path) -> Result<(), PpoError> {
         let mut w = ArchiveWriter::new();
         w.put_u64s("ppo.version", &[CHECKPOINT_VERSION]);
         w.put_bytes("ppo.config", config_toml(&self.config).as_bytes());
@@ -70,7 +81,7 @@ impl Trainer {
         w.put_f64s("env.next_obs", &self.next_obs);
         w.put_f64s("env.episode_return", &self.episode_return);
         w.put_u64s("env.episode_length", &self.episode_length);
-        if let Some(snapshot) = env.snapshot() {
+        if let Some(snapshot) = snapshot {
             w.put_bytes("env.snapshot", &snapshot);
         }
         Ok(w.save(path)?)

@@ -7,12 +7,14 @@
 //! - [`checkpoint`]: exact save/resume; [`run`]: a run directory (config, metrics.csv,
 //!   checkpoints, learning curve); [`plot`]: the learning-curve PNG.
 //! - [`envs`]: native CartPole-v1 and Pendulum-v1.
+//! - [`distributed`]: the iteration split into rollout workers and a learner (Ray, via Python).
 //! - [`export`]: a checkpoint's networks, normaliser and action head as plain data (JSON).
 #![warn(missing_docs)]
 
 pub mod behaviour_cloning;
 pub mod checkpoint;
 pub mod config;
+pub mod distributed;
 pub mod env;
 pub mod envs;
 pub mod export;

@@ -52,6 +52,12 @@ pub struct Policy {
     pub action_space: ActionSpace,
 }
 
+/// The environment action of category `k` (0-based, as a number) of `categories` values spread
+/// evenly over `[lo, hi]` (the thesis's discretisation: `lo + k·(hi − lo)/(K − 1)`).
+pub fn category_value(lo: f64, hi: f64, categories: usize, k: f64) -> f64 {
+    lo + k * (hi - lo) / (categories - 1) as f64
+}
+
 /// An MLP `inputs → hidden_layers × (hidden_width, tanh) → outputs` with CleanRL's orthogonal
 /// initialisation: gain √2 on hidden layers, `output_gain` on the last.
 pub fn mlp_spec(inputs: usize, config: &PpoConfig, outputs: usize, output_gain: f64) -> MlpSpec {
@@ -119,7 +125,7 @@ impl Policy {
         let (lo, hi) = (self.action_space.low[j], self.action_space.high[j]);
         match &self.head {
             ActionHead::Categorical { categories } => {
-                lo + stored as f64 * (hi - lo) / (*categories - 1) as f64
+                category_value(lo, hi, *categories, stored as f64)
             }
             ActionHead::Gaussian { .. } => {
                 lo + ((stored as f64).clamp(-1.0, 1.0) + 1.0) * 0.5 * (hi - lo)

@@ -71,7 +71,8 @@ pub fn read_metrics(path: &Path, upto: u64) -> Result<Vec<IterationMetrics>, Ppo
     Ok(rows)
 }
 
-fn write_metrics(path: &Path, history: &[IterationMetrics]) -> Result<(), PpoError> {
+/// Writes `metrics.csv` (header and one row per iteration of `history`) atomically.
+pub fn write_metrics(path: &Path, history: &[IterationMetrics]) -> Result<(), PpoError> {
     let mut text = CSV_HEADER.join(",");
     text.push('\n');
     for m in history {

@@ -343,9 +343,12 @@ pub struct Trainer {
     pub(crate) episode_return: Vec<f64>,
     /// Length so far of each environment's current episode.
     pub(crate) episode_length: Vec<u64>,
-    obs_dim: usize,
-    num_envs: usize,
-    buffer: RolloutBuffer,
+    pub(crate) obs_dim: usize,
+    pub(crate) num_envs: usize,
+    /// Rollout worker index (0 for `tfa train`; see [`crate::distributed`]): selects the action
+    /// sampling stream.
+    pub(crate) worker: u64,
+    pub(crate) buffer: RolloutBuffer,
     step_batch: StepBatch,
     infer_cache: ForwardCache,
     value_cache: ForwardCache,
@@ -373,7 +376,6 @@ impl Trainer {
 
     /// Networks, optimisers and buffers without touching the environment.
     pub(crate) fn build(config: PpoConfig, env: &dyn VecEnvironment) -> Result<Self, PpoError> {
-        config.validate()?;
         if env.num_envs() != config.num_envs {
             return Err(PpoError::Config(crate::config::ConfigError {
                 field: "num_envs",
@@ -384,8 +386,17 @@ impl Trainer {
                 ),
             }));
         }
-        let (obs_dim, n) = (env.obs_dim(), env.num_envs());
-        let space = env.action_space().clone();
+        Self::build_for(config, env.obs_dim(), env.action_space().clone())
+    }
+
+    /// [`Trainer::build`] from the sizes alone (`config.num_envs` environments).
+    pub(crate) fn build_for(
+        config: PpoConfig,
+        obs_dim: usize,
+        space: crate::ActionSpace,
+    ) -> Result<Self, PpoError> {
+        config.validate()?;
+        let n = config.num_envs;
         let a = space.dim();
         let policy = Policy::new(
             &config,
@@ -408,6 +419,7 @@ impl Trainer {
             episode_length: vec![0; n],
             obs_dim,
             num_envs: n,
+            worker: 0,
             buffer: RolloutBuffer::new(config.batch_size(), obs_dim, a),
             step_batch: StepBatch::new(n, obs_dim),
             infer_cache: ForwardCache::default(),
@@ -458,13 +470,9 @@ impl Trainer {
         env: &mut dyn VecEnvironment,
     ) -> Result<IterationMetrics, PpoError> {
         let start = Instant::now();
-        let cfg = self.config.clone();
 
         // ---- 1. Rollout: one batched policy/value forward over all N environments per step. ----
         let rollout = self.rollout(env)?;
-        let finished_returns = &rollout.episode_returns;
-        let finished_lengths: Vec<f64> =
-            rollout.episode_lengths.iter().map(|&l| l as f64).collect();
 
         // ---- 2. GAE on the value of the observation after the last step. ----
         let update_start = Instant::now();
@@ -476,6 +484,27 @@ impl Trainer {
 
         // ---- 4. Log. ----
         self.iteration += 1;
+        Ok(self.log(
+            &rollout,
+            &stats,
+            start.elapsed().as_secs_f64(),
+            update_seconds,
+        ))
+    }
+
+    /// Section 4 of [`Trainer::iteration`]: the metrics of the iteration just completed, whose
+    /// wall time was `total` s (`update_seconds` of it in GAE and the update).
+    pub(crate) fn log(
+        &self,
+        rollout: &RolloutStats,
+        stats: &UpdateStats,
+        total: f64,
+        update_seconds: f64,
+    ) -> IterationMetrics {
+        let cfg = &self.config;
+        let finished_returns = &rollout.episode_returns;
+        let finished_lengths: Vec<f64> =
+            rollout.episode_lengths.iter().map(|&l| l as f64).collect();
         let returns: Vec<f64> = self.buffer.returns.iter().map(|&x| x as f64).collect();
         let resid: Vec<f64> = self
             .buffer
@@ -491,8 +520,7 @@ impl Trainer {
             1.0 - mean_std(&resid).map_or(0.0, |(_, s)| s * s) / var_y
         };
         let ret_stats = mean_std(finished_returns);
-        let total = start.elapsed().as_secs_f64();
-        Ok(IterationMetrics {
+        IterationMetrics {
             iteration: self.iteration,
             global_step: self.global_step,
             episodes: finished_returns.len() as u64,
@@ -509,7 +537,7 @@ impl Trainer {
             env_seconds: rollout.env_seconds,
             inference_seconds: rollout.inference_seconds,
             update_seconds,
-        })
+        }
     }
 
     /// Section 1 of [`Trainer::iteration`]: `num_steps` steps of every environment into the
@@ -519,10 +547,12 @@ impl Trainer {
         let start = Instant::now();
         let cfg = self.config.clone();
         let (n, d, a) = (self.num_envs, self.obs_dim, self.policy.policy.action_dim());
-        let mut rng = StdRng::seed_from_u64(nn::seed::derive(
-            cfg.seed,
-            &[stream::ROLLOUT, self.iteration],
-        ));
+        // Worker 0 (and `tfa train`) draws the plain stream, so one worker reproduces it exactly.
+        let rollout_seed = match self.worker {
+            0 => nn::seed::derive(cfg.seed, &[stream::ROLLOUT, self.iteration]),
+            w => nn::seed::derive(cfg.seed, &[stream::ROLLOUT, self.iteration, w]),
+        };
+        let mut rng = StdRng::seed_from_u64(rollout_seed);
         let mut env_seconds = 0.0;
         let mut episode_returns = Vec::new();
         let mut episode_lengths = Vec::new();
