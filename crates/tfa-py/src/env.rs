@@ -65,7 +65,9 @@ pub(crate) fn check_categories(categories: Option<usize>) -> PyResult<()> {
             categories: k,
             ..ppo::PpoConfig::default()
         };
-        config.validate().map_err(error)?;
+        config
+            .validate()
+            .map_err(|e| error(format!("invalid training configuration: {e}")))?;
     }
     Ok(())
 }
@@ -380,4 +382,38 @@ pub fn reference_episode<'py>(
         PyArray1::from_vec(py, rewards),
         labels,
     ))
+}
+
+/// Wall time (s) of `gait_env::VecEnv` stepping `num_envs` environments of `spec` on `threads`
+/// threads through the rows of `controls` (`(T, num_envs · 17)` float32), all in Rust, after a
+/// reset with `seed`: the reference of the Python-overhead benchmark (tools/bench_python.py).
+#[pyfunction]
+#[pyo3(signature = (spec, controls, num_envs, threads=None, seed=0))]
+pub fn rust_vec_env_seconds(
+    py: Python<'_>,
+    spec: &Spec,
+    controls: PyReadonlyArray2<'_, f32>,
+    num_envs: usize,
+    threads: Option<usize>,
+    seed: u64,
+) -> PyResult<f64> {
+    let width = num_envs * spec.inner.action_len();
+    if controls.shape()[1] != width {
+        return Err(error(format!(
+            "controls: expected {width} columns ({num_envs} × {}), got {}",
+            spec.inner.action_len(),
+            controls.shape()[1]
+        )));
+    }
+    let rows = controls.as_slice().map_err(error)?.to_vec();
+    let mut env = gait_env::VecEnv::new(spec.inner.clone(), num_envs, threads).map_err(error)?;
+    py.detach(|| {
+        env.reset(seed)?;
+        let start = std::time::Instant::now();
+        for row in rows.chunks(width) {
+            env.step(row)?;
+        }
+        Ok::<_, gait_env::EnvError>(start.elapsed().as_secs_f64())
+    })
+    .map_err(error)
 }

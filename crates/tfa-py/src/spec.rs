@@ -100,8 +100,8 @@ impl Spec {
             ),
             None => None,
         };
-        let inner = EnvSpec::load(env.clone(), loaded)
-            .map_err(|e| format!("loading the gait environment: {e}"))?;
+        // The environment's own message: what every CLI command prints after its context.
+        let inner = EnvSpec::load(env.clone(), loaded).map_err(|e| e.to_string())?;
         Ok(Spec {
             inner,
             config: env,
