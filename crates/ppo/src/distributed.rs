@@ -99,9 +99,7 @@ fn get_norm(a: &Archive, prefix: &str, dim: usize) -> Result<RunningMeanStd, Ppo
 fn check_version(a: &Archive, record: &str, expected: u64) -> Result<(), PpoError> {
     let v = a.u64(record)?;
     if v != expected {
-        return Err(a
-            .error(format!("{record} {v}, expected {expected}"))
-            .into());
+        return Err(a.error(format!("{record} {v}, expected {expected}")).into());
     }
     Ok(())
 }
@@ -154,7 +152,10 @@ impl RolloutPart {
         let ended = a.bytes("part.ended")?;
         if ended.len() != rows {
             return Err(a
-                .error(format!("part.ended has {} values, expected {rows}", ended.len()))
+                .error(format!(
+                    "part.ended has {} values, expected {rows}",
+                    ended.len()
+                ))
                 .into());
         }
         let seconds = a.f64s("part.seconds", Some(2))?;
@@ -202,9 +203,8 @@ fn merge_normalisers(start: &RunningMeanStd, parts: &[&RolloutPart]) -> RunningM
             // The worker's own samples: mean and sum of squared deviations.
             let mean_w = (a.mean[c] * a.count - b.mean[c] * b.count) / n;
             let d0 = mean_w - b.mean[c];
-            let m2_w =
-                (a.var[c] * a.count - b.var[c] * b.count - d0 * d0 * b.count * n / a.count)
-                    .max(0.0);
+            let m2_w = (a.var[c] * a.count - b.var[c] * b.count - d0 * d0 * b.count * n / a.count)
+                .max(0.0);
             let delta = mean_w - merged.mean[c];
             let m2 = merged.var[c] * merged.count + m2_w + delta * delta * merged.count * n / total;
             merged.mean[c] += delta * n / total;
@@ -509,8 +509,8 @@ mod tests {
                 Trainer::worker(c, env, k as u64).unwrap()
             })
             .collect();
-        let mut learner = Trainer::learner(config.clone(), 4, envs[0].action_space().clone())
-            .unwrap();
+        let mut learner =
+            Trainer::learner(config.clone(), 4, envs[0].action_space().clone()).unwrap();
         for it in 1..=2 {
             let parts: Vec<RolloutPart> = workers
                 .iter_mut()

@@ -208,7 +208,13 @@ impl Env {
         &mut self,
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool, Bound<'py, PyDict>)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f32>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
         controls_into(&self.spec, self.categories, action, 1, &mut self.controls)?;
         let (env, controls) = (&mut self.env, &self.controls);
         let outcome = py.detach(|| env.step(controls)).map_err(error)?;
@@ -326,7 +332,9 @@ impl VecEnv {
                 .into_any(),
             PyArray1::from_vec(py, rewards),
             PyArray1::from_vec(py, status),
-            PyArray1::from_vec(py, final_obs).reshape([n, d])?.into_any(),
+            PyArray1::from_vec(py, final_obs)
+                .reshape([n, d])?
+                .into_any(),
             PyArray1::from_vec(py, terms)
                 .reshape([n, TERM_NAMES.len()])?
                 .into_any(),

@@ -87,16 +87,13 @@ impl Spec {
         }
         // As `tfa train`: the predictor is read only for the augmented layout.
         let predictor_file = match env.obs {
-            ObsLayout::Augmented => {
-                Some(predictor.unwrap_or_else(|| root.join(THESIS_PREDICTOR)))
-            }
+            ObsLayout::Augmented => Some(predictor.unwrap_or_else(|| root.join(THESIS_PREDICTOR))),
             _ => None,
         };
         let loaded = match &predictor_file {
             Some(path) => Some(
-                muscle_predictor::Predictor::load_for_env(path).map_err(|e| {
-                    format!("loading the muscle predictor {}: {e}", path.display())
-                })?,
+                muscle_predictor::Predictor::load_for_env(path)
+                    .map_err(|e| format!("loading the muscle predictor {}: {e}", path.display()))?,
             ),
             None => None,
         };

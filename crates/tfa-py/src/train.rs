@@ -58,8 +58,8 @@ fn resolve_ppo(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PpoConfig> {
 }
 
 fn parse_ppo(text: &str) -> PyResult<PpoConfig> {
-    let config: PpoConfig = toml::from_str(text)
-        .map_err(|e| error(format!("ppo config: {}", e.message().trim())))?;
+    let config: PpoConfig =
+        toml::from_str(text).map_err(|e| error(format!("ppo config: {}", e.message().trim())))?;
     config
         .validate()
         .map_err(|e| error(format!("invalid training configuration: {e}")))?;
@@ -270,8 +270,8 @@ impl Learner {
             environment: &spec.config,
         };
         let config_toml = toml::to_string(&run).map_err(error)?;
-        let trainer = Trainer::learner(config, spec.inner.obs_len(), action_space(spec)?)
-            .map_err(error)?;
+        let trainer =
+            Trainer::learner(config, spec.inner.obs_len(), action_space(spec)?).map_err(error)?;
         Ok(Learner {
             trainer,
             history: Vec::new(),
