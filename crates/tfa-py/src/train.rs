@@ -219,7 +219,7 @@ impl Worker {
     /// observations `obs` (rows of `obs_len`, any count): a list of 17 controls per row.
     fn act(&self, obs: Vec<f64>) -> PyResult<Vec<Vec<f64>>> {
         let d = self.trainer.obs_dim();
-        if obs.is_empty() || obs.len() % d != 0 {
+        if obs.is_empty() || !obs.len().is_multiple_of(d) {
             return Err(error(format!(
                 "observations: expected rows of {d} values, got {} values",
                 obs.len()
