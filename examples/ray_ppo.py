@@ -104,8 +104,7 @@ def train(args: argparse.Namespace, log=print) -> list[dict[str, Optional[float]
     ppo = tfa.ppo_config(overrides)
     spec = spec_kwargs(args)
     learner = tfa.Learner(tfa.make_spec(**spec), ppo, args.checkpoint_every)
-    num_envs = int(next(line.split("=")[1] for line in ppo.splitlines() if line.startswith("num_envs")))
-    total = int(next(line.split("=")[1] for line in ppo.splitlines() if line.startswith("iterations")))
+    num_envs, total = learner.num_envs, learner.iterations
     for k in range(args.actors):
         tfa.share(num_envs, args.actors, k)  # refuses more actors than environments, naming both
 

@@ -291,6 +291,18 @@ impl Learner {
         self.trainer.global_step
     }
 
+    /// Environments of an iteration, over all workers (`num_envs`).
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.trainer.config.num_envs
+    }
+
+    /// Iterations to train (`iterations`).
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.trainer.config.iterations
+    }
+
     /// The weights to broadcast to the workers.
     fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
         PyBytes::new(py, &self.trainer.weights())
