@@ -45,6 +45,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(env::rust_vec_env_seconds, m)?)?;
     m.add_function(wrap_pyfunction!(train::ppo_config, m)?)?;
     m.add_function(wrap_pyfunction!(train::share, m)?)?;
-    m.add("DEFAULT_ROOT", spec::build_root().display().to_string())?;
+    let root = spec::build_root();
+    let root = root.canonicalize().unwrap_or(root);
+    m.add("DEFAULT_ROOT", root.display().to_string())?;
     Ok(())
 }
