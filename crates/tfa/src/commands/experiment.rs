@@ -674,6 +674,33 @@ mod tests {
         assert!(p.len() >= 2 && s.eval.episodes <= 5);
     }
 
+    /// The three-seed reproduction (issue 19): Table 4.5's 9 points × 3 seeds in the thesis
+    /// environment with OpenSim's contact loop, then the same in the walking environment.
+    #[test]
+    fn reproduction_grid_is_two_environments_of_27_points() {
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let mut s = ExperimentSpec::load(&repo.join("configs/reproduction.toml")).unwrap();
+        assert_eq!(s.grid.seeds, [1, 2, 3]);
+        assert_eq!(s.grid.categories, [2, 3, 5]);
+        assert_eq!(s.train.iterations, Some(700));
+        for v in &mut s.grid.env {
+            v.config = v.config.take().map(|c| repo.join(c));
+        }
+        let p = points(&s, &TrainConfig::thesis()).unwrap();
+        assert_eq!(p.len(), 54);
+        assert_eq!(p[0].name, "thesis-complete-k2-h228-s1");
+        assert_eq!(p[27].name, "walk-complete-k2-h228-s1");
+        let mut expected = gait_env::EnvConfig::thesis();
+        expected.sim.contact = musculo::sim::ContactModel::Simbody;
+        assert_eq!(p[0].config.environment.as_ref(), Some(&expected));
+        let walk = gait_env::EnvConfig::from_file(&repo.join("configs/walk_env.toml")).unwrap();
+        assert_eq!(p[27].config.environment.as_ref(), Some(&walk));
+        assert!(
+            p.iter()
+                .all(|p| p.config.ppo.iterations == 700 && p.config.ppo.hidden_width == 228)
+        );
+    }
+
     /// The walking ablation (docs/walking.md): the thesis environment, then the AB06 reference, then
     /// one lever more per row, the last row being configs/walk_env.toml; 3 seeds, 700 iterations.
     #[test]
@@ -704,6 +731,7 @@ mod tests {
                 "ab06-rsi",
                 "ab06-rsi-et",
                 "ab06-rsi-et-phase",
+                "ab06-rsi-et-phase-slip",
                 "walk"
             ]
         );
@@ -714,15 +742,17 @@ mod tests {
         assert_eq!(envs[1].1, expected);
         // Each row removes back to the previous one by switching its lever off.
         let walk = gait_env::EnvConfig::from_file(&repo.join("configs/walk_env.toml")).unwrap();
-        let levers: [fn(&mut gait_env::EnvConfig); 4] = [
+        let levers: [fn(&mut gait_env::EnvConfig); 5] = [
             |c| c.episode.random_start = false,
             |c| {
                 c.episode.max_pose_error = None;
                 c.episode.max_pelvis_height_error = None;
                 c.episode.max_pelvis_tilt_error = None;
+                c.episode.max_pelvis_position_error = None;
             },
             |c| c.phase_input = false,
             |c| c.reward.slip_weight = 0.0,
+            |c| c.reward.end_effector_weight = 0.0,
         ];
         for (i, off) in levers.iter().enumerate() {
             let mut row = envs[i + 2].1.clone();
@@ -730,8 +760,10 @@ mod tests {
             off(&mut row);
             assert_eq!(row, envs[i + 1].1, "{}", envs[i + 2].0);
         }
-        assert_eq!(envs[5].1, walk);
+        assert_eq!(envs[6].1, walk);
         assert!(walk.phase_input && walk.episode.random_start && walk.reward.slip_weight > 0.0);
+        assert!(walk.reward.end_effector_weight > 0.0);
+        assert_eq!(walk.episode.max_pelvis_position_error, Some(0.4));
         assert_eq!(walk.episode.max_pose_error, Some(0.5));
     }
 
