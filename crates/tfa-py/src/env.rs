@@ -26,10 +26,11 @@ pub const STATUS_LABELS: [&str; 5] = [
 ];
 
 /// Names of the reward terms, in the column order of [`VecEnv::step`]'s `terms`.
-pub const TERM_NAMES: [&str; 7] = [
+pub const TERM_NAMES: [&str; 8] = [
     "goal",
     "position",
     "velocity",
+    "end_effector",
     "imitation",
     "effort",
     "slip",
@@ -46,11 +47,12 @@ fn status_code(status: EpisodeStatus) -> u8 {
     }
 }
 
-fn term_values(t: &RewardTerms) -> [f64; 7] {
+fn term_values(t: &RewardTerms) -> [f64; 8] {
     [
         t.goal,
         t.position,
         t.velocity,
+        t.end_effector,
         t.imitation,
         t.effort,
         t.slip,
@@ -286,7 +288,7 @@ impl VecEnv {
     /// categories or `float32` controls). Returns `(obs, rewards, status, final_obs, terms,
     /// episode_return, episode_length)`: observations after the step (the next episode's first
     /// for finished ones), rewards (float64), status codes ([`STATUS_LABELS`]), the finished
-    /// episodes' last observations (other rows unspecified), reward terms `(num_envs, 7)`
+    /// episodes' last observations (other rows unspecified), reward terms `(num_envs, 8)`
     /// ([`TERM_NAMES`]), and the finished episodes' return and length (0 elsewhere).
     #[allow(clippy::type_complexity)]
     fn step<'py>(
