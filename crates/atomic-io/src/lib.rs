@@ -33,6 +33,7 @@
 //! assert_eq!(std::fs::read_to_string(dir.join("c.csv")).unwrap(), "z\n");
 //! std::fs::remove_dir_all(&dir).unwrap();
 //! ```
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 use std::collections::BTreeSet;

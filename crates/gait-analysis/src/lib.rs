@@ -33,7 +33,7 @@
 //!
 //! Units: angles in radians inside the data structures (OpenSim coordinates and sign conventions),
 //! degrees in tables and figures; forces in N, torques in N·m (N·m/kg once normalised by body mass).
-
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod cycles;

@@ -23,6 +23,7 @@
 //! }
 //! # Ok::<(), gait_env::EnvError>(())
 //! ```
+#![forbid(unsafe_code)]
 
 pub mod config;
 pub mod env;

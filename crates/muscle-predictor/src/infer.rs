@@ -280,8 +280,9 @@ impl FoldedMlp {
     #[target_feature(enable = "avx512f,avx2,fma")]
     fn forward_avx512(&self, input: &[f32], out: &mut [f32], a: &mut [f32], b: &mut [f32]) {
         self.forward_with(input, out, a, b, |d, x, y| match &d.packed {
-            // SAFETY (both): this function runs only where AVX-512F is present.
+            // SAFETY: this function runs only where AVX-512F is present.
             Packing::Rows(p) => unsafe { simd::dense_packed_avx512(p.as_slice(), d, x, y) },
+            // SAFETY: as above (AVX-512F present).
             Packing::Columns(p) => unsafe {
                 simd::dense_packed_columns_avx512(p.as_slice(), d, x, y)
             },
@@ -475,6 +476,7 @@ mod simd {
             };
             let at = start + b * step;
             for k in 0..R {
+                // SAFETY: row r + k's block-b entries [at + 16k, + 16) lie inside `packed`.
                 let v = unsafe { _mm512_loadu_si512(packed.as_ptr().add(at + k * ENTRIES).cast()) };
                 let wl = _mm512_castsi512_ps(_mm512_slli_epi32::<16>(v));
                 let wh = _mm512_castsi512_ps(_mm512_and_si512(v, high));
@@ -507,7 +509,7 @@ mod simd {
         let mut b = 0;
         while b < blocks {
             let count = (blocks - b).min(4);
-            // SAFETY (all): output blocks b .. b + count exist; the shapes were checked above.
+            // SAFETY: output blocks b .. b + count exist; the shapes were checked above.
             unsafe {
                 match count {
                     1 => column_blocks_avx512::<1>(packed, d, x, y, b),
@@ -543,11 +545,13 @@ mod simd {
     ) {
         let stride = d.outputs / PACK * ENTRIES;
         let high = _mm512_set1_epi32(0xFFFF_0000u32 as i32);
-        // SAFETY (loads and stores of this function): outputs 32(b + v) .. 32(b + v) + 32 exist, and
-        // input i's entries [i·stride + 16(b + v), + 16) lie inside `packed`.
+        // The caller guarantees outputs 32(b + v) .. 32(b + v) + 32 exist (bias and `y`), and input
+        // i's entries [i·stride + 16(b + v), + 16) lie inside `packed`.
+        // SAFETY: bias[32(b + v) .. + 16] exists (see above).
         let mut lo_acc: [__m512; V] = std::array::from_fn(|v| unsafe {
             _mm512_loadu_ps(d.bias.as_ptr().add((b + v) * PACK))
         });
+        // SAFETY: bias[32(b + v) + 16 .. + 16] exists (see above).
         let mut hi_acc: [__m512; V] = std::array::from_fn(|v| unsafe {
             _mm512_loadu_ps(d.bias.as_ptr().add((b + v) * PACK + ENTRIES))
         });
@@ -555,6 +559,7 @@ mod simd {
             let xb = _mm512_set1_ps(xi);
             let at = i * stride + b * ENTRIES;
             for v in 0..V {
+                // SAFETY: input i's entries for block b + v lie inside `packed` (see above).
                 let w = unsafe { _mm512_loadu_si512(packed.as_ptr().add(at + v * ENTRIES).cast()) };
                 let wl = _mm512_castsi512_ps(_mm512_slli_epi32::<16>(w));
                 let wh = _mm512_castsi512_ps(_mm512_and_si512(w, high));
@@ -563,6 +568,7 @@ mod simd {
             }
         }
         for v in 0..V {
+            // SAFETY: y[32(b + v) .. + 32] exists (see above).
             unsafe {
                 _mm512_storeu_ps(y.as_mut_ptr().add((b + v) * PACK), lo_acc[v]);
                 _mm512_storeu_ps(y.as_mut_ptr().add((b + v) * PACK + ENTRIES), hi_acc[v]);
@@ -620,6 +626,7 @@ mod simd {
                 };
                 for k in 0..R {
                     let entry = at + k * ENTRIES + 8 * q;
+                    // SAFETY: row r + k's half-block entries [entry, + 8) lie inside `packed`.
                     let v = unsafe { _mm256_loadu_si256(packed.as_ptr().add(entry).cast()) };
                     let wl = _mm256_castsi256_ps(_mm256_slli_epi32::<16>(v));
                     let wh = _mm256_castsi256_ps(_mm256_and_si256(v, high));

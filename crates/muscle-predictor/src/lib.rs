@@ -23,6 +23,7 @@
 //! p.predict_one(&[0.1, 0.2, 0.3], &mut out);
 //! assert!(out.iter().all(|v| v.is_finite()));
 //! ```
+#![deny(clippy::undocumented_unsafe_blocks)]
 #![warn(missing_docs)]
 
 pub mod arch;

@@ -1,6 +1,7 @@
 //! musculo — the musculoskeletal simulator of tfa: OpenSim model import, kinematics and muscle path
 //! geometry, Thelen-2003 muscles, activation actuators, limit forces and Hunt–Crossley foot contact on a
 //! rapier3d multibody.
+#![forbid(unsafe_code)]
 
 pub mod dynamics;
 pub mod forces;

@@ -22,6 +22,7 @@
 //! let y = mlp.infer(&x, &mut cache);
 //! assert_eq!((y.rows(), y.cols()), (1, 2));
 //! ```
+#![deny(clippy::undocumented_unsafe_blocks)]
 #![warn(missing_docs)]
 
 mod activation;

@@ -8,6 +8,7 @@
 //!   checkpoints, learning curve); [`plot`]: the learning-curve PNG.
 //! - [`envs`]: native CartPole-v1 and Pendulum-v1.
 //! - [`export`]: a checkpoint's networks, normaliser and action head as plain data (JSON).
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod behaviour_cloning;

@@ -1,5 +1,6 @@
 //! `tfa`: the command-line interface. Thin by design: parse flags, load configs, call the libraries,
 //! write outputs. Each subcommand lives in its own file under `commands/`.
+#![deny(clippy::undocumented_unsafe_blocks)]
 
 mod commands;
 mod io;
