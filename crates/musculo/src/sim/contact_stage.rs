@@ -15,9 +15,9 @@
 //! added back explicitly (`d_j·q̇_j`). At the current speeds the applied force is exactly
 //! Hunt–Crossley's; the implicit part only removes the substep-scale oscillation.
 
+use super::ContactModel;
 use super::data::{FootForce, SimData};
-use super::plan::SimPlan;
-use super::{ContactModel, DynamicsBackend};
+use super::plan::{BackendPlan, RapierPlan, SimPlan};
 use nalgebra::Vector3;
 
 use crate::forces::contact::{
@@ -73,9 +73,10 @@ pub(super) fn compute(plan: &SimPlan, data: &mut SimData) {
             let damping =
                 contact_damping_coefficients(&contact, &sphere.contact, &sphere.half_space);
             data.sphere_damping[k] = damping;
-            if plan.config.dynamics == DynamicsBackend::Rapier {
+            if let BackendPlan::Rapier(rapier) = &plan.backend {
                 add_contact_damping(
                     plan,
+                    rapier,
                     data,
                     sphere.body,
                     &contact,
@@ -91,7 +92,7 @@ pub(super) fn compute(plan: &SimPlan, data: &mut SimData) {
     }
     data.simbody_contact_differs = differs;
     data.simbody_contact_differences += u64::from(differs);
-    if touching && plan.config.dynamics == DynamicsBackend::Rapier {
+    if touching && matches!(plan.backend, BackendPlan::Rapier(_)) {
         keep_only_the_unstable_part(plan, data);
     }
 }
@@ -139,6 +140,7 @@ fn contact_damping_coefficients(
 /// Adds the diagonal of `Jᵀ D J` of one touching sphere to `data.contact_damping` (hinge coordinates).
 fn add_contact_damping(
     plan: &SimPlan,
+    rapier: &RapierPlan,
     data: &mut SimData,
     body: usize,
     contact: &ContactForce,
@@ -150,7 +152,7 @@ fn add_contact_damping(
     let origin = data.kinematics.pose(body).translation;
     let jacobian = data.kinematics.jacobian(&plan.kinematics, body);
     for (i, &c) in jacobian.coordinates.iter().enumerate() {
-        if plan.rapier().hinge_of[c].is_none() {
+        if rapier.hinge_of[c].is_none() {
             continue;
         }
         let column = jacobian.linear[i] + jacobian.angular[i].cross(&(point - origin));

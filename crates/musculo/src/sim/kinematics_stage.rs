@@ -4,16 +4,22 @@
 //! moment arms).
 
 use super::data::SimData;
-use super::plan::SimPlan;
+use super::plan::{RapierPlan, SimPlan};
 use crate::multibody::MultibodyWorld;
 
 /// Refreshes the kinematic part of `data` from the rapier state after a substep of `h`: rapier's
 /// speeds are the mid-substep speeds `v(t − h/2)`; the speed at `t` is estimated as
 /// `v(t − h/2) + (h/2)·a` with `a` the change of the mid-substep speeds over the substep.
-pub(super) fn update(plan: &SimPlan, world: &MultibodyWorld, data: &mut SimData, h: f64) {
+pub(super) fn update(
+    plan: &SimPlan,
+    rapier: &RapierPlan,
+    world: &MultibodyWorld,
+    data: &mut SimData,
+    h: f64,
+) {
     // `qdot` holds the previous half-step speeds until they are replaced below.
     data.qdot.copy_from_slice(&data.qdot_half);
-    world.read_state(&plan.rapier().layout, &mut data.q, &mut data.qdot_half);
+    world.read_state(&rapier.layout, &mut data.q, &mut data.qdot_half);
     for ((v, a), v_half) in data
         .qdot
         .iter_mut()

@@ -83,7 +83,7 @@ use std::sync::Arc;
 
 pub use data::{ActuatorState, FootForce, JointSpaceData, SimData};
 pub(crate) use plan::contact_spheres;
-pub use plan::{ContactSphere, CoordinateLimit, RapierPlan, SimPlan};
+pub use plan::{BackendPlan, ContactSphere, CoordinateLimit, RapierPlan, SimPlan};
 pub use snapshot::{RapierSnapshot, SimSnapshot};
 
 use crate::model::Model;
@@ -356,18 +356,18 @@ impl Sim {
                 });
             }
         }
-        match self.plan.config.dynamics {
-            DynamicsBackend::Tfa => integrate_stage::reset(&self.plan, &mut self.data, init)?,
-            DynamicsBackend::Rapier => {
+        match &self.plan.backend {
+            BackendPlan::JointSpace => integrate_stage::reset(&self.plan, &mut self.data, init)?,
+            BackendPlan::Rapier(rapier) => {
                 // A fresh rapier world: rapier's joint coordinates are set by displacements from their
                 // current values, so reusing the world would make a reset depend (by round-off) on the
                 // episode before.
                 let world = self.world.insert(MultibodyWorld::new(
                     &self.plan.model,
-                    &self.plan.rapier().layout,
+                    &rapier.layout,
                     self.plan.substep(),
                 ));
-                rapier_stage::reset(&self.plan, world, &mut self.data, init)?;
+                rapier_stage::reset(&self.plan, rapier, world, &mut self.data, init)?;
             }
         }
         self.diverged = false;
@@ -385,16 +385,18 @@ impl Sim {
         }
         self.set_controls(controls)?;
         let plan = &self.plan;
-        match &mut self.world {
-            None => {
+        match (&plan.backend, &mut self.world) {
+            (BackendPlan::JointSpace, _) => {
                 integrate_stage::control_step(plan, &mut self.data);
                 integrate_stage::report(plan, &mut self.data);
             }
-            Some(world) => {
+            (BackendPlan::Rapier(rapier), Some(world)) => {
                 for _ in 0..plan.config.substeps {
-                    rapier_stage::substep(plan, world, &mut self.data);
+                    rapier_stage::substep(plan, rapier, world, &mut self.data);
                 }
             }
+            // The world is built by the first reset (`from_plan` tries one): none yet, none to step.
+            (BackendPlan::Rapier(_), None) => return Err(SimError::NeedsReset),
         }
         self.data.time += plan.config.control_dt;
         if self.data.is_finite() {
@@ -530,12 +532,12 @@ impl Sim {
                 });
             }
         }
-        match (&snapshot.rapier, self.plan.config.dynamics) {
-            (None, DynamicsBackend::Tfa) => {
+        match (&snapshot.rapier, &self.plan.backend) {
+            (None, BackendPlan::JointSpace) => {
                 integrate_stage::restore(&self.plan, &mut self.data, snapshot);
             }
-            (Some(rapier), DynamicsBackend::Rapier) => {
-                let layout = &self.plan.rapier().layout;
+            (Some(rapier), BackendPlan::Rapier(rapier_plan)) => {
+                let layout = &rapier_plan.layout;
                 let mut world = MultibodyWorld::new(model, layout, self.plan.substep());
                 for (what, actual, expected) in [
                     (
@@ -570,9 +572,10 @@ impl Sim {
                     &rapier.generalized_velocity,
                 );
                 let world = self.world.insert(world);
-                rapier_stage::restore(&self.plan, world, &mut self.data, snapshot);
+                rapier_stage::restore(&self.plan, rapier_plan, world, &mut self.data, snapshot);
             }
-            (_, backend) => {
+            (_, _) => {
+                let backend = self.plan.config.dynamics;
                 return Err(SimError::Model(format!(
                     "the snapshot was taken with another dynamics backend than this simulator's \
                      ({backend:?})"

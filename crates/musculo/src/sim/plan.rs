@@ -46,6 +46,15 @@ pub struct CoordinateLimit {
     pub params: CoordinateLimitParams,
 }
 
+/// What each dynamics backend needs beyond the shared plan.
+#[derive(Debug, Clone)]
+pub enum BackendPlan {
+    /// tfa's joint-space dynamics: everything it needs is [`SimPlan::dynamics`] (always built).
+    JointSpace,
+    /// rapier3d-f64's multibody: how the model maps onto it.
+    Rapier(RapierPlan),
+}
+
 /// The rapier backend's static data: how the model maps onto rapier's multibody.
 #[derive(Debug, Clone)]
 pub struct RapierPlan {
@@ -82,8 +91,8 @@ pub struct SimPlan {
     pub spheres: Vec<ContactSphere>,
     /// HuntCrossleyForce names (one "foot" each, model order).
     pub feet: Vec<String>,
-    /// The rapier backend's data (`None` with the tfa backend).
-    pub rapier: Option<RapierPlan>,
+    /// The dynamics backend's own static data (the variant follows [`SimConfig::dynamics`]).
+    pub backend: BackendPlan,
     control_names: Vec<String>,
 }
 
@@ -121,9 +130,11 @@ impl SimPlan {
             limit_of[limit.coordinate] = Some(k);
         }
         let (spheres, feet) = contact_spheres(&model)?;
-        let rapier = match config.dynamics {
-            DynamicsBackend::Tfa => None,
-            DynamicsBackend::Rapier => Some(RapierPlan::new(&model, &spheres, limit_of)?),
+        let backend = match config.dynamics {
+            DynamicsBackend::Tfa => BackendPlan::JointSpace,
+            DynamicsBackend::Rapier => {
+                BackendPlan::Rapier(RapierPlan::new(&model, &spheres, limit_of)?)
+            }
         };
         let control_names = model
             .muscles
@@ -142,19 +153,9 @@ impl SimPlan {
             limits,
             spheres,
             feet,
-            rapier,
+            backend,
             control_names,
         })
-    }
-
-    /// The rapier backend's data.
-    ///
-    /// # Panics
-    /// With the tfa backend (only the rapier stage calls this).
-    pub fn rapier(&self) -> &RapierPlan {
-        self.rapier
-            .as_ref()
-            .expect("the rapier plan exists with the rapier backend")
     }
 
     /// Substep length h = control_dt / substeps (s).

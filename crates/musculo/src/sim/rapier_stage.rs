@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use rapier3d_f64::prelude::{Pose, Vector};
 
 use super::data::SimData;
-use super::plan::SimPlan;
+use super::plan::{RapierPlan, SimPlan};
 use super::state_stage::{
     advance_muscle_and_actuator_states, restore_states, set_default_activations,
     set_initial_coordinates,
@@ -21,19 +21,23 @@ fn to_rapier(v: &Vector3<f64>) -> Vector {
 }
 
 /// One substep of length h.
-pub(super) fn substep(plan: &SimPlan, world: &mut MultibodyWorld, data: &mut SimData) {
+pub(super) fn substep(
+    plan: &SimPlan,
+    rapier: &RapierPlan,
+    world: &mut MultibodyWorld,
+    data: &mut SimData,
+) {
     let h = plan.substep();
-    apply_forces(plan, world, data);
+    apply_forces(plan, rapier, world, data);
     world.step();
-    kinematics_stage::update(plan, world, data, h);
+    kinematics_stage::update(plan, rapier, world, data, h);
     advance_muscle_and_actuator_states(plan, data, h);
     force_stage::compute(plan, data);
     contact_stage::compute(plan, data);
 }
 
 /// Hands the held forces to rapier.
-fn apply_forces(plan: &SimPlan, world: &mut MultibodyWorld, data: &SimData) {
-    let rapier = plan.rapier();
+fn apply_forces(plan: &SimPlan, rapier: &RapierPlan, world: &mut MultibodyWorld, data: &SimData) {
     let layout = &rapier.layout;
     let h = plan.substep();
     world.clear_forces();
@@ -93,20 +97,21 @@ fn apply_forces(plan: &SimPlan, world: &mut MultibodyWorld, data: &SimData) {
 /// Sets the state of `init`, default activations, equilibrium fibre lengths, and evaluates forces.
 pub(super) fn reset(
     plan: &SimPlan,
+    rapier: &RapierPlan,
     world: &mut MultibodyWorld,
     data: &mut SimData,
     init: &InitialState,
 ) -> Result<(), SimError> {
     set_initial_coordinates(plan, data, init);
     // Coupled offsets must match the initial coordinates before rapier's links are placed.
-    apply_forces(plan, world, data);
-    world.set_state(&plan.rapier().layout, &data.q, &data.qdot);
+    apply_forces(plan, rapier, world, data);
+    world.set_state(&rapier.layout, &data.q, &data.qdot);
     kinematics_stage::update_from_coordinates(plan, data);
 
     set_default_activations(plan, data)?;
     force_stage::compute(plan, data);
     contact_stage::compute(plan, data);
-    start_half_step(plan, world, data);
+    start_half_step(plan, rapier, world, data);
     Ok(())
 }
 
@@ -117,11 +122,16 @@ pub(super) fn reset(
 /// second-order leapfrog scheme when its speeds are read as mid-substep speeds. Started from `v₀`
 /// itself, every position would lead by `(h/2)·a₀·t` (measured before this fix: the prosthetic knee 3°
 /// ahead of OpenSim after 80 ms of actuator-driven swing at 2-ms substeps).
-fn start_half_step(plan: &SimPlan, world: &mut MultibodyWorld, data: &mut SimData) {
+fn start_half_step(
+    plan: &SimPlan,
+    rapier: &RapierPlan,
+    world: &mut MultibodyWorld,
+    data: &mut SimData,
+) {
     let h = plan.substep();
-    apply_forces(plan, world, data);
+    apply_forces(plan, rapier, world, data);
     world.step();
-    world.read_state(&plan.rapier().layout, &mut data.qddot, &mut data.qdot_half);
+    world.read_state(&rapier.layout, &mut data.qddot, &mut data.qdot_half);
     for ((a, v1), v0) in data.qddot.iter_mut().zip(&data.qdot_half).zip(&data.qdot) {
         *a = (v1 - v0) / h;
     }
@@ -129,19 +139,20 @@ fn start_half_step(plan: &SimPlan, world: &mut MultibodyWorld, data: &mut SimDat
         *v_half = v0 - 0.5 * h * a;
     }
     // Locked coordinates keep zero speed and acceleration.
-    for (c, dof) in plan.rapier().layout.coordinates.iter().enumerate() {
+    for (c, dof) in rapier.layout.coordinates.iter().enumerate() {
         if let CoordinateDof::Locked(_) = dof {
             data.qdot_half[c] = 0.0;
             data.qddot[c] = 0.0;
         }
     }
-    apply_forces(plan, world, data);
-    world.set_state(&plan.rapier().layout, &data.q, &data.qdot_half);
+    apply_forces(plan, rapier, world, data);
+    world.set_state(&rapier.layout, &data.q, &data.qdot_half);
 }
 
 /// Rebuilds `data` from a snapshot restored into `world` (see [`super::SimSnapshot`]).
 pub(super) fn restore(
     plan: &SimPlan,
+    rapier: &RapierPlan,
     world: &MultibodyWorld,
     data: &mut SimData,
     snapshot: &SimSnapshot,
@@ -149,7 +160,7 @@ pub(super) fn restore(
     let h = plan.substep();
     data.time = snapshot.time;
     restore_states(data, snapshot);
-    world.read_state(&plan.rapier().layout, &mut data.q, &mut data.qdot_half);
+    world.read_state(&rapier.layout, &mut data.q, &mut data.qdot_half);
     data.qdot_half.copy_from_slice(&snapshot.qdot_half);
     data.qddot.copy_from_slice(&snapshot.qddot);
     // The same expression as `kinematics_stage::update`.
