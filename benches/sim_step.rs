@@ -45,17 +45,7 @@ fn bench_config(c: &mut Criterion, name: &str, config: SimConfig) {
     let motion =
         Motion::read(&root.join("data/175-FIX.csv"), &model).expect("imitation data reads");
     let ty = model.coordinate_index("pelvis_ty").expect("pelvis_ty");
-    let ranges: Vec<(f64, f64)> = model
-        .muscles
-        .iter()
-        .map(|m| (m.min_control, m.max_control))
-        .chain(
-            model
-                .actuators
-                .iter()
-                .map(|a| (a.params.min_control, a.params.max_control)),
-        )
-        .collect();
+    let ranges: Vec<(f64, f64)> = model.control_ranges();
     let mut sim = Sim::new(model.clone(), config).expect("simulator builds");
     let mut rng = SplitMix(1);
     let reset = |sim: &mut Sim, rng: &mut SplitMix| {

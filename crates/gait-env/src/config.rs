@@ -158,12 +158,9 @@ impl EnvConfig {
 
     /// Reads a config file (every field required except `[sim]`).
     pub fn from_file(path: &Path) -> Result<EnvConfig, EnvError> {
-        let text = std::fs::read_to_string(path).map_err(|e| EnvError::Config {
-            file: path.to_path_buf(),
-            line: None,
-            problem: format!("cannot read: {e}"),
-        })?;
-        parse(&text, path)
+        let config: EnvConfig = formats::toml::read(path).map_err(config_error)?;
+        config.validate(path)?;
+        Ok(config)
     }
 
     /// The resolved config as TOML (written next to every output).
@@ -235,15 +232,17 @@ impl EnvConfig {
 }
 
 fn parse(text: &str, path: &Path) -> Result<EnvConfig, EnvError> {
-    let config: EnvConfig = toml::from_str(text).map_err(|e| EnvError::Config {
-        file: path.to_path_buf(),
-        line: e
-            .span()
-            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
-        problem: e.message().trim().replace('\n', " "),
-    })?;
+    let config: EnvConfig = formats::toml::parse(text, path).map_err(config_error)?;
     config.validate(path)?;
     Ok(config)
+}
+
+fn config_error(e: formats::toml::TomlError) -> EnvError {
+    EnvError::Config {
+        problem: e.problem(),
+        file: e.file,
+        line: e.line,
+    }
 }
 
 #[cfg(test)]

@@ -38,14 +38,7 @@ use crate::reward::{
 
 /// Loads a model: an `.osim` file, or the stem of `<stem>.urdf` + `<stem>.toml`.
 pub fn load_model(path: &Path) -> Result<Model, EnvError> {
-    let is_osim = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("osim"));
-    Ok(if is_osim {
-        Model::from_osim_file(path)?
-    } else {
-        Model::load(path)?
-    })
+    Ok(Model::open(path)?)
 }
 
 /// Why an episode was terminated.
@@ -224,17 +217,7 @@ impl EnvSpec {
                 });
             }
         }
-        let control_ranges = model
-            .muscles
-            .iter()
-            .map(|m| (m.min_control, m.max_control))
-            .chain(
-                model
-                    .actuators
-                    .iter()
-                    .map(|a| (a.params.min_control, a.params.max_control)),
-            )
-            .collect();
+        let control_ranges = model.control_ranges();
         Ok(Arc::new(EnvSpec {
             config,
             plan,

@@ -145,12 +145,9 @@ impl PredictorConfig {
 
     /// Reads a config file (every field required).
     pub fn from_file(path: &Path) -> Result<PredictorConfig, PredictorError> {
-        let text = std::fs::read_to_string(path).map_err(|e| PredictorError::Config {
-            file: path.to_path_buf(),
-            line: None,
-            problem: format!("cannot read: {e}"),
-        })?;
-        parse(&text, path)
+        let config: PredictorConfig = formats::toml::read(path).map_err(config_error)?;
+        config.validate(path)?;
+        Ok(config)
     }
 
     /// The resolved config as TOML.
@@ -213,15 +210,17 @@ impl PredictorConfig {
 }
 
 fn parse(text: &str, path: &Path) -> Result<PredictorConfig, PredictorError> {
-    let config: PredictorConfig = toml::from_str(text).map_err(|e| PredictorError::Config {
-        file: path.to_path_buf(),
-        line: e
-            .span()
-            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
-        problem: e.message().trim().replace('\n', " "),
-    })?;
+    let config: PredictorConfig = formats::toml::parse(text, path).map_err(config_error)?;
     config.validate(path)?;
     Ok(config)
+}
+
+fn config_error(e: formats::toml::TomlError) -> PredictorError {
+    PredictorError::Config {
+        problem: e.problem(),
+        file: e.file,
+        line: e.line,
+    }
 }
 
 #[cfg(test)]

@@ -36,6 +36,7 @@ use std::fs::{File, OpenOptions};
 use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
+use formats::fnv::{OFFSET_BASIS as FNV_OFFSET, fnv1a64, fnv1a64_from};
 use nn::Matrix;
 
 use crate::error::PredictorError;
@@ -56,20 +57,6 @@ pub const MAX_ABS_VALUE: f32 = 1e6;
 /// Whether `v` may be stored in a dataset (finite, |v| ≤ [`MAX_ABS_VALUE`]).
 pub fn value_in_range(v: f32) -> bool {
     v.is_finite() && v.abs() <= MAX_ABS_VALUE
-}
-
-const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
-
-/// FNV-1a 64 continued from `hash` over `bytes` (so a checksum can be extended chunk by chunk).
-fn fnv1a64_from(hash: u64, bytes: &[u8]) -> u64 {
-    bytes.iter().fold(hash, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
-/// FNV-1a 64-bit (the checksum of nn's archives too).
-fn fnv1a64(bytes: &[u8]) -> u64 {
-    fnv1a64_from(FNV_OFFSET, bytes)
 }
 
 /// Column names and metadata of a dataset.

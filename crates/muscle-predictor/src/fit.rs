@@ -64,13 +64,8 @@ struct FitState {
     stopped: bool,
 }
 
-/// FNV-1a (Fowler–Noll–Vo), one `u64` item per step: a stable hash for seed labels and
-/// fingerprints.
-pub(crate) fn fnv1a(items: impl IntoIterator<Item = u64>) -> u64 {
-    items.into_iter().fold(0xcbf2_9ce4_8422_2325u64, |h, x| {
-        (h ^ x).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
+/// FNV-1a over `u64` items: a stable hash for seed labels and fingerprints.
+pub(crate) use formats::fnv::fnv1a64_words as fnv1a;
 
 /// Per-column sums of absolute errors (accumulated in f64), the one MAE accumulator of the crate.
 #[derive(Debug, Clone)]

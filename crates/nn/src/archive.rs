@@ -19,18 +19,13 @@
 
 use std::{collections::BTreeMap, path::Path};
 
+use formats::fnv::fnv1a64;
+
 use crate::{Matrix, NnError};
 
 const MAGIC: &[u8; 8] = b"TFANNARC";
 /// Version written by [`ArchiveWriter`] and the only one [`Archive`] reads.
 pub const FORMAT_VERSION: u32 = 1;
-
-/// FNV-1a 64-bit hash (Fowler–Noll–Vo), used as the file checksum.
-fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
 
 #[derive(Clone, Debug, PartialEq)]
 enum Record {

@@ -95,7 +95,12 @@ impl IterationMetrics {
 
     /// Parses a row written by [`IterationMetrics::csv_row`]; the error names the column.
     pub fn from_csv_row(row: &str) -> Result<Self, String> {
-        let cells: Vec<&str> = row.split(',').collect();
+        let cells = formats::csv::split_row(row).map_err(|e| e.to_string())?;
+        Self::from_csv_cells(&cells)
+    }
+
+    /// [`IterationMetrics::from_csv_row`] for a row already split into cells.
+    pub fn from_csv_cells(cells: &[String]) -> Result<Self, String> {
         if cells.len() != CSV_HEADER.len() {
             return Err(format!(
                 "expected {} columns, found {}",

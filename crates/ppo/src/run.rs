@@ -45,14 +45,14 @@ fn run_err(path: &Path, e: impl std::fmt::Display) -> PpoError {
 /// Reads `metrics.csv`, keeping rows up to iteration `upto`; errors name file and line.
 pub fn read_metrics(path: &Path, upto: u64) -> Result<Vec<IterationMetrics>, PpoError> {
     let text = std::fs::read_to_string(path).map_err(|e| run_err(path, e))?;
-    let mut lines = text.lines();
-    if lines.next() != Some(CSV_HEADER.join(",").as_str()) {
+    let table = formats::csv::parse(&text).map_err(|e| run_err(path, e))?;
+    let Some(table) = table.filter(|t| t.header_line == 1 && t.header == CSV_HEADER) else {
         return Err(run_err(path, "line 1: not a tfa metrics header"));
-    }
+    };
     let mut rows = Vec::new();
-    for (i, line) in lines.enumerate() {
-        let m = IterationMetrics::from_csv_row(line)
-            .map_err(|e| run_err(path, format!("line {}: {e}", i + 2)))?;
+    for row in &table.rows {
+        let m = IterationMetrics::from_csv_cells(&row.cells)
+            .map_err(|e| run_err(path, format!("line {}: {e}", row.line)))?;
         if m.iteration <= upto {
             rows.push(m);
         }

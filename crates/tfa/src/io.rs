@@ -1,22 +1,28 @@
 //! File helpers shared by the subcommands: model loading and atomic writes.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::Context as _;
+use gait_env::{EnvConfig, EnvSpec, MusclePredictor};
 use musculo::Model;
 
-/// `Model::load(stem)` for a stem (`<stem>.urdf` + `<stem>.toml`), `Model::from_osim_file` for an
-/// `.osim` path.
+/// [`Model::open`] (an `.osim` file or a model stem), the error naming the path.
 pub fn load_model(path: &Path) -> anyhow::Result<Model> {
-    let is_osim = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("osim"));
-    let model = if is_osim {
-        Model::from_osim_file(path)
-    } else {
-        Model::load(path)
-    };
-    model.with_context(|| format!("loading model {}", path.display()))
+    Model::open(path).with_context(|| format!("loading model {}", path.display()))
+}
+
+/// The muscle predictor file an `augmented` environment reads, checked against gait-env's columns.
+pub fn load_predictor(path: &Path) -> anyhow::Result<Arc<dyn MusclePredictor>> {
+    muscle_predictor::Predictor::load_for_env(path)
+        .with_context(|| format!("loading the muscle predictor {}", path.display()))
+}
+
+/// Builds the environment spec of `config`, loading the muscle predictor file when given.
+pub fn env_spec(config: EnvConfig, predictor: Option<&Path>) -> anyhow::Result<Arc<EnvSpec>> {
+    // Without a predictor file, `augmented` fails here with how to make one.
+    let predictor = predictor.map(load_predictor).transpose()?;
+    Ok(EnvSpec::load(config, predictor)?)
 }
 
 /// Writes `text` to `path` with [`atomic_io::write_atomic`] (same-folder temporary file, fsync,
@@ -155,39 +161,4 @@ pub fn count<const MIN: usize, const MAX: usize>(text: &str) -> Result<usize, St
     } else {
         Err(format!("{n} not in {MIN}..={MAX}"))
     }
-}
-
-/// A TOML parse error as one line: `<file>:<line>: <table.key>: <message>`, the key taken from the
-/// offending line and the table header above it (toml's own message names neither, e.g.
-/// "invalid type: string \"wide\", expected usize").
-pub fn toml_error(path: &Path, text: &str, error: &toml::de::Error) -> anyhow::Error {
-    let message = error.message().trim().replace('\n', " ");
-    let Some(span) = error.span() else {
-        return anyhow::anyhow!("{}: {message}", path.display());
-    };
-    let start = span.start.min(text.len());
-    let line_no = text[..start].matches('\n').count() + 1;
-    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
-    let line = text[line_start..].lines().next().unwrap_or("");
-    let key = line
-        .split_once('=')
-        .map(|(k, _)| k.trim().trim_matches('"'))
-        .filter(|k| !k.is_empty() && !k.starts_with('['));
-    let table = text[..line_start]
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| l.starts_with('['))
-        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim());
-    // An error about a whole table (e.g. a tagged optimiser table) points at its header line.
-    let header = Some(line.trim())
-        .filter(|l| l.starts_with('['))
-        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim());
-    let field = match (header, table, key) {
-        (Some(h), _, _) => format!("[{h}]: "),
-        (None, Some(t), Some(k)) => format!("{t}.{k}: "),
-        (None, None, Some(k)) => format!("{k}: "),
-        _ => String::new(),
-    };
-    anyhow::anyhow!("{}:{line_no}: {field}{message}", path.display())
 }

@@ -13,7 +13,7 @@ use ppo::run::{CHECKPOINT_FILE, CONFIG_FILE};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
-use crate::commands::train::{EnvKind, ObsLayout, TrainConfig};
+use crate::commands::train::{EnvKind, TrainConfig};
 use crate::run_env::check_unchanged;
 
 /// A run folder's checkpoint and the training configuration next to it.
@@ -69,15 +69,6 @@ impl TrainedRun {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| self.dir.display().to_string())
-    }
-}
-
-/// gait-env's layout for a training-configuration layout.
-pub fn env_obs(obs: ObsLayout) -> gait_env::ObsLayout {
-    match obs {
-        ObsLayout::Complete => gait_env::ObsLayout::Complete,
-        ObsLayout::Reduced => gait_env::ObsLayout::Reduced,
-        ObsLayout::Augmented => gait_env::ObsLayout::Augmented,
     }
 }
 
@@ -141,7 +132,7 @@ pub fn run_environment(
             config
         }
     };
-    config.obs = env_obs(run.config.obs);
+    config.obs = run.config.obs;
     Ok(config)
 }
 

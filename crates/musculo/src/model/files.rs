@@ -46,8 +46,8 @@ use crate::muscle::ThelenParams;
 use crate::osim::xml::{self, Element};
 
 use super::{
-    Body, ContactGeometry, ContactShape, Coordinate, CoordinateActuator, CoordinateLimitForce,
-    Function, HuntCrossleyContact, HuntCrossleyForce, Joint, JointKind, Model, ModelError,
+    Body, ContactGeometry, ContactParameters, ContactShape, Coordinate, CoordinateActuator,
+    CoordinateLimitForce, Function, HuntCrossleyForce, Joint, JointKind, Model, ModelError,
     MovingComponent, Muscle, OffsetFrame, PathPoint, PathPointKind, SpatialTransform,
     SpringGeneralizedForce, TransformAxis,
 };
@@ -966,7 +966,7 @@ impl TomlCx<'_> {
         let needle = format!("name = \"{name}\"");
         self.text
             .find(&needle)
-            .map(|off| self.text[..off].matches('\n').count() + 1)
+            .map(|off| formats::toml::line_at(self.text, off))
     }
 }
 
@@ -1022,7 +1022,7 @@ fn check_param_keys(tc: &TomlCx<'_>) -> Result<(), ModelError> {
                     let line = tc
                         .text
                         .find(&format!("\n{k} ="))
-                        .map(|off| tc.text[..off + 1].matches('\n').count() + 1);
+                        .map(|off| formats::toml::line_at(tc.text, off + 1));
                     Err(ModelError::Toml {
                         path: tc.path.clone(),
                         line,
@@ -1181,17 +1181,13 @@ pub(super) fn load(stem: &Path) -> Result<Model, ModelError> {
         text: &toml_text,
     };
     check_param_keys(&tc)?;
-    let t: TomlModel = toml::from_str(&toml_text).map_err(|e| {
-        let line = e
-            .span()
-            .map(|s| toml_text[..s.start].matches('\n').count() + 1);
-        ModelError::Toml {
-            path: toml_path.clone(),
-            line,
-            field: "(document)".into(),
-            message: e.message().trim().to_string(),
-        }
-    })?;
+    let t: TomlModel =
+        formats::toml::parse(&toml_text, &toml_path).map_err(|e| ModelError::Toml {
+            path: e.file,
+            line: e.line,
+            field: e.field.unwrap_or_else(|| "(document)".into()),
+            message: e.message,
+        })?;
     if t.format != FORMAT {
         return Err(tc.err(
             "format",
@@ -1813,7 +1809,7 @@ fn load_contact(s: &Sources<'_>, model: &mut Model) -> Result<(), ModelError> {
                         })?,
                 );
             }
-            contacts.push(HuntCrossleyContact {
+            contacts.push(ContactParameters {
                 geometry,
                 params: c.params,
             });

@@ -41,6 +41,19 @@ impl Model {
         files::load(&Model::stem(stem.as_ref()))
     }
 
+    /// The one way a command or an environment opens a model by path: an `.osim` file
+    /// ([`Model::from_osim_file`]), otherwise a stem or one of its two files ([`Model::load`]).
+    pub fn open(path: &Path) -> Result<Model, ModelError> {
+        let is_osim = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("osim"));
+        if is_osim {
+            Model::from_osim_file(path)
+        } else {
+            Model::load(path)
+        }
+    }
+
     /// The stem of a model given as its stem or as one of its two files: `models/x.toml` and
     /// `models/x.urdf` → `models/x`; anything else unchanged.
     pub fn stem(path: &Path) -> std::path::PathBuf {
@@ -94,5 +107,20 @@ impl Model {
     /// Total mass of all bodies (kg).
     pub fn total_mass(&self) -> f64 {
         self.bodies.iter().map(|b| b.mass).sum()
+    }
+
+    /// The `(min, max)` control range of every control the simulator takes, in control order:
+    /// the muscles' excitations, then the activation actuators' controls (OpenSim
+    /// `min_control`/`max_control`).
+    pub fn control_ranges(&self) -> Vec<(f64, f64)> {
+        self.muscles
+            .iter()
+            .map(|m| (m.min_control, m.max_control))
+            .chain(
+                self.actuators
+                    .iter()
+                    .map(|a| (a.params.min_control, a.params.max_control)),
+            )
+            .collect()
     }
 }

@@ -319,12 +319,13 @@ pub struct HuntCrossleyForce {
     /// OpenSim force name.
     pub name: String,
     /// Its `ContactParametersSet`.
-    pub contacts: Vec<HuntCrossleyContact>,
+    pub contacts: Vec<ContactParameters>,
 }
 
-/// One `HuntCrossleyForce::ContactParameters`: every sphere in `geometry` touches every half-space in it.
+/// One `HuntCrossleyForce::ContactParameters` (OpenSim's name; the simulator's combined pair material is
+/// `forces::HuntCrossleyContact`): every sphere in `geometry` touches every half-space in it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct HuntCrossleyContact {
+pub struct ContactParameters {
     /// Geometry in this set.
     pub geometry: Vec<ContactGeometryIndex>,
     /// Stiffness, dissipation, friction (transition velocity copied from the force).

@@ -27,19 +27,12 @@ pub fn read_csv_with(
     options: &ReadOptions,
 ) -> Result<Motion, MotionError> {
     let text = read_text(path)?;
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (header_index, header) = lines
-        .next()
+    let table = formats::csv::parse(&text)
+        .map_err(|e| MotionError::new(path, e.line, None, e.message))?
         .ok_or_else(|| MotionError::new(path, None, None, "empty file (expected a header row)"))?;
-    let labels: Vec<&str> = header
-        .split(',')
-        .map(|s| s.trim().trim_matches('"'))
-        .collect();
-    let roles = column_roles(path, header_index + 1, &labels, model, options)?;
-    let rows = lines.map(|(i, l)| (i + 1, l.split(',').map(str::trim).collect::<Vec<_>>()));
+    let labels: Vec<&str> = table.header.iter().map(String::as_str).collect();
+    let roles = column_roles(path, table.header_line, &labels, model, options)?;
+    let rows = table.rows.iter().map(|row| (row.line, row.cells()));
     let in_degrees = options.angles == Some(AngleUnit::Degrees);
     build(path, model, &labels, &roles, rows, in_degrees)
 }

@@ -6,8 +6,8 @@ use crate::forces::{
     ActuatorActivation, CoordinateActuatorParams, CoordinateLimitParams, HuntCrossleyParams,
 };
 use crate::model::{
-    BodyIndex, ContactGeometry, ContactShape, CoordinateActuator, CoordinateIndex,
-    CoordinateLimitForce, Function, HuntCrossleyContact, HuntCrossleyForce, Model, ModelError,
+    BodyIndex, ContactGeometry, ContactParameters, ContactShape, CoordinateActuator,
+    CoordinateIndex, CoordinateLimitForce, Function, HuntCrossleyForce, Model, ModelError,
     MotionType, MovingComponent, Muscle, OffsetFrame, PathPoint, PathPointKind,
     SpringGeneralizedForce,
 };
@@ -291,7 +291,7 @@ pub(crate) fn read_hunt_crossley(
                         })?;
                     geometry.push(g);
                 }
-                contacts.push(HuntCrossleyContact {
+                contacts.push(ContactParameters {
                     geometry,
                     params: HuntCrossleyParams {
                         stiffness: cx.f64_or(p, "stiffness", 0.0)?,

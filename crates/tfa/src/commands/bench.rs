@@ -85,17 +85,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let ty = model
         .coordinate_index("pelvis_ty")
         .context("the model has no pelvis_ty")?;
-    let ranges: Vec<(f64, f64)> = model
-        .muscles
-        .iter()
-        .map(|m| (m.min_control, m.max_control))
-        .chain(
-            model
-                .actuators
-                .iter()
-                .map(|a| (a.params.min_control, a.params.max_control)),
-        )
-        .collect();
+    let ranges: Vec<(f64, f64)> = model.control_ranges();
     let mut rng = StdRng::seed_from_u64(args.seed);
     let zero = vec![0.0; model.coordinates.len()];
     let reset = |sim: &mut Sim, rng: &mut StdRng| -> anyhow::Result<()> {

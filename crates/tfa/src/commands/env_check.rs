@@ -41,27 +41,11 @@ pub fn load_spec(
     if let Some(obs) = obs {
         config.obs = obs;
     }
-    spec_with_predictor(config, predictor)
+    crate::io::env_spec(config, predictor)
 }
 
 /// The default environment file of `tfa env-check` and `tfa record` (the thesis environment).
 pub const DEFAULT_ENV_CONFIG: &str = "configs/env.toml";
-
-/// Builds the environment spec of `config`, loading the muscle predictor file when given.
-pub fn spec_with_predictor(
-    config: EnvConfig,
-    predictor: Option<&std::path::Path>,
-) -> anyhow::Result<std::sync::Arc<EnvSpec>> {
-    // Without a predictor file, `augmented` fails here with how to make one.
-    let predictor = match predictor {
-        Some(path) => Some(
-            muscle_predictor::Predictor::load_for_env(path)
-                .with_context(|| format!("loading the muscle predictor {}", path.display()))?,
-        ),
-        None => None,
-    };
-    Ok(EnvSpec::load(config, predictor)?)
-}
 
 /// The baseline policy named `name`.
 pub fn baseline_policy(name: &str, spec: &EnvSpec, seed: u64) -> anyhow::Result<Box<dyn Policy>> {

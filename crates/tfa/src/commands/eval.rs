@@ -101,7 +101,7 @@ pub struct EvalArgs {
 
 /// The evaluation settings as written to `config.toml`.
 #[derive(Debug, Clone, Serialize)]
-struct EvalSettings {
+struct ResolvedEvalSettings {
     run: PathBuf,
     checkpoint: PathBuf,
     checkpoint_iteration: u64,
@@ -130,7 +130,7 @@ struct QualityConfig {
 /// Everything `config.toml` of an evaluation holds.
 #[derive(Debug, Clone, Serialize)]
 struct ResolvedEvalConfig<'a> {
-    eval: EvalSettings,
+    eval: ResolvedEvalSettings,
     train: &'a TrainConfig,
     env: &'a EnvConfig,
 }
@@ -334,10 +334,7 @@ fn load_predictor(
             "{}: obs = augmented needs the muscle predictor it was trained with (--predictor FILE)",
             run.dir.join("config.toml").display()
         ),
-        Some(path) => Ok(Some(
-            muscle_predictor::Predictor::load_for_env(path)
-                .with_context(|| format!("--predictor {}", path.display()))?,
-        )),
+        Some(path) => Ok(Some(crate::io::load_predictor(path)?)),
     }
 }
 
@@ -476,7 +473,7 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalOutcome> {
         imitation: imitation.as_ref().ok().cloned(),
         quality: quality.as_ref().ok().cloned(),
     };
-    let settings = EvalSettings {
+    let settings = ResolvedEvalSettings {
         run: run.dir.clone(),
         checkpoint: run.checkpoint.clone(),
         checkpoint_iteration: template.inner().iteration(),
@@ -880,7 +877,7 @@ fn episodes_csv(episodes: &[EpisodeResult]) -> String {
 /// `summary.md` without its file list.
 fn summary_markdown(
     o: &EvalOutcome,
-    settings: &EvalSettings,
+    settings: &ResolvedEvalSettings,
     spec: &EnvSpec,
     imitation_error: Option<&String>,
     report_error: Option<&str>,

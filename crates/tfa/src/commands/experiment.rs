@@ -215,8 +215,7 @@ impl ExperimentSpec {
     pub fn load(path: &Path) -> anyhow::Result<ExperimentSpec> {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let spec: ExperimentSpec =
-            toml::from_str(&text).map_err(|e| crate::io::toml_error(path, &text, &e))?;
+        let spec: ExperimentSpec = formats::toml::parse(&text, path)?;
         if spec.name.is_empty() || spec.name.contains(['/', '\\']) || spec.name == ".." {
             bail!(
                 "{}: name = {:?}: expected a folder name",
@@ -244,14 +243,6 @@ pub struct Point {
     pub name: String,
     /// Its full training configuration.
     pub config: TrainConfig,
-}
-
-fn obs_name(obs: ObsLayout) -> &'static str {
-    match obs {
-        ObsLayout::Complete => "complete",
-        ObsLayout::Reduced => "reduced",
-        ObsLayout::Augmented => "augmented",
-    }
 }
 
 /// The points of `spec` on top of `base` (read from `spec.base` when set), in file order (env,
@@ -327,7 +318,7 @@ fn points_of_env(
                     if o == ObsLayout::Augmented {
                         c.predictor = t.predictor.clone().or(c.predictor);
                     }
-                    let name = format!("{prefix}{}-k{k}-h{h}-s{seed}", obs_name(o));
+                    let name = format!("{prefix}{}-k{k}-h{h}-s{seed}", o);
                     c.ppo
                         .validate()
                         .with_context(|| format!("grid point {name}"))?;
@@ -574,7 +565,7 @@ fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Resul
         md += &format!(
             "| {} | {} | {} | {} | {} | {} | {} | {:.3} ± {:.3} | {:.1} ± {:.1} | {}/{} | {} | {} | {} |\n",
             p.name,
-            obs_name(c.obs),
+            c.obs,
             c.ppo.categories,
             c.ppo.hidden_width,
             c.ppo.seed,
@@ -593,7 +584,7 @@ fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Resul
         csv += &format!(
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             p.name,
-            obs_name(c.obs),
+            c.obs,
             c.ppo.categories,
             c.ppo.hidden_width,
             c.ppo.seed,

@@ -18,7 +18,6 @@ use ppo::export::{ExportedAgent, ExportedHead};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
-use super::env_check::spec_with_predictor;
 use crate::policy::{TrainedRun, run_environment};
 
 /// Name of the export format (the `format` field).
@@ -174,7 +173,7 @@ pub fn run(args: ExportPolicyArgs) -> anyhow::Result<()> {
         TrainedRun::locate(&args.run).with_context(|| format!("--run {}", args.run.display()))?;
     crate::io::refuse_run_file(&args.out, "--out")?;
     let env_config = run_environment(&run, args.config.as_deref(), args.allow_changed_inputs)?;
-    let spec = spec_with_predictor(env_config, run.config.predictor.as_deref())
+    let spec = crate::io::env_spec(env_config, run.config.predictor.as_deref())
         .context("export-policy")?;
     let space = ppo::ActionSpace::new(spec.control_ranges()).context("gait control ranges")?;
     let (agent, _) = ExportedAgent::from_checkpoint(&run.checkpoint, &space)?;

@@ -9,10 +9,8 @@ use gait_env::record::{Recorder, StepsCsv};
 use gait_env::rollout::run_episodes;
 use gait_env::{GaitEnv, ObsLayout};
 
-use super::env_check::{DEFAULT_ENV_CONFIG, baseline_policy, load_spec, spec_with_predictor};
-use crate::policy::{
-    CheckpointPolicy, TrainedRun, env_obs, evaluation_environment, run_environment,
-};
+use super::env_check::{DEFAULT_ENV_CONFIG, baseline_policy, load_spec};
+use crate::policy::{CheckpointPolicy, TrainedRun, evaluation_environment, run_environment};
 
 /// Flags of `tfa record`.
 #[derive(clap::Args)]
@@ -93,7 +91,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             Some(TrainedRun::locate(Path::new(path)).with_context(|| format!("--policy {path}"))?)
         }
     };
-    let obs = args.obs.or(run.as_ref().map(|r| env_obs(r.config.obs)));
+    let obs = args.obs.or(run.as_ref().map(|r| r.config.obs));
     let predictor = args
         .predictor
         .clone()
@@ -116,7 +114,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             if let Some(obs) = obs {
                 config.obs = obs;
             }
-            spec_with_predictor(config, predictor.as_deref()).context("record")?
+            crate::io::env_spec(config, predictor.as_deref()).context("record")?
         }
     };
     let mut policy: Box<dyn gait_env::Policy> = match &run {

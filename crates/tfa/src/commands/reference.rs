@@ -173,8 +173,7 @@ pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("reading {}", path.display()))?;
-            toml::from_str::<ReferenceConfig>(&text)
-                .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message()))?
+            formats::toml::parse::<ReferenceConfig>(&text, path)?
         }
         None => ReferenceConfig::default(),
     };

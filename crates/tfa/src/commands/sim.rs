@@ -277,17 +277,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     sim.reset(&init)
         .map_err(|e| anyhow::anyhow!("--init {}: {e}", args.init))?;
     let controls = read_controls(&args.controls, sim.plan().control_names())?;
-    let ranges: Vec<(f64, f64)> = model
-        .muscles
-        .iter()
-        .map(|m| (m.min_control, m.max_control))
-        .chain(
-            model
-                .actuators
-                .iter()
-                .map(|a| (a.params.min_control, a.params.max_control)),
-        )
-        .collect();
+    let ranges: Vec<(f64, f64)> = model.control_ranges();
     let clamped = out_of_range(
         &controls,
         sim.plan().control_names(),

@@ -40,17 +40,8 @@ pub enum EnvKind {
     Pendulum,
 }
 
-/// Observation layout of the gait environment.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum ObsLayout {
-    /// All 91 values.
-    Complete,
-    /// The first 46 values.
-    Reduced,
-    /// The 46 reduced values plus 45 predicted muscle values.
-    Augmented,
-}
+/// Observation layout of the gait environment (gait-env's; `complete`, `reduced`, `augmented`).
+pub use gait_env::ObsLayout;
 
 /// How the policy starts (`--init`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -125,8 +116,7 @@ impl TrainConfig {
     pub fn load(path: &Path) -> anyhow::Result<Self> {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let config: TrainConfig =
-            toml::from_str(&text).map_err(|e| crate::io::toml_error(path, &text, &e))?;
+        let config: TrainConfig = formats::toml::parse(&text, path)?;
         if config.env_config.is_some() && config.environment.is_some() {
             bail!(
                 "{}: both env_config and [environment]: give one (a file, or every field inline)",
@@ -153,7 +143,7 @@ impl TrainConfig {
                 gait_env::EnvConfig::thesis()
             }
         };
-        env.obs = crate::policy::env_obs(self.obs);
+        env.obs = self.obs;
         env
     }
 }
@@ -168,7 +158,7 @@ pub struct TrainArgs {
     #[arg(long, value_enum)]
     pub env: Option<EnvKind>,
     /// Gait observation layout: complete (91), reduced (46) or augmented (46 + 45 predicted).
-    #[arg(long, value_enum)]
+    #[arg(long)]
     pub obs: Option<ObsLayout>,
     /// Muscle-predictor file for --obs augmented (from `tfa predict-muscles train`).
     #[arg(long)]
@@ -336,7 +326,7 @@ pub fn resolve_environment(
         }
         (None, None) => (gait_env::EnvConfig::thesis(), None),
     };
-    env.obs = crate::policy::env_obs(config.obs);
+    env.obs = config.obs;
     config.environment_inputs = Some(EnvInputs {
         source,
         checksums: Default::default(),
@@ -421,7 +411,7 @@ fn build_env(config: &TrainConfig, n: usize) -> anyhow::Result<Box<dyn VecEnviro
         EnvKind::Gait => Box::new(GaitAdapter::new(
             config.environment.clone().unwrap_or_else(|| {
                 let mut env = gait_env::EnvConfig::thesis();
-                env.obs = crate::policy::env_obs(config.obs);
+                env.obs = config.obs;
                 env
             }),
             config.predictor.as_deref(),
@@ -450,14 +440,7 @@ impl GaitAdapter {
         // Read only for `augmented` (the thesis config names one for every layout); without a
         // predictor file, `augmented` fails in `EnvSpec::load` with how to make one.
         let augmented = env_config.obs == gait_env::ObsLayout::Augmented;
-        let predictor = match predictor.filter(|_| augmented) {
-            Some(path) => Some(
-                muscle_predictor::Predictor::load_for_env(path)
-                    .with_context(|| format!("loading the muscle predictor {}", path.display()))?,
-            ),
-            None => None,
-        };
-        let spec = gait_env::EnvSpec::load(env_config, predictor)
+        let spec = crate::io::env_spec(env_config, predictor.filter(|_| augmented))
             .context("loading the gait environment")?;
         let space = ppo::ActionSpace::new(spec.control_ranges()).context("gait control ranges")?;
         let inner = gait_env::VecEnv::new(spec, num_envs, None)

@@ -1,0 +1,134 @@
+//! CSV tables through the `csv` crate (quoting, CRLF line ends and a UTF-8 BOM handled there, not
+//! by hand): [`parse`] gives the header and the data rows, each with its 1-based file line so
+//! readers can name the line of a bad cell.
+//!
+//! Cells are trimmed, rows may differ in length (the caller checks the count and says what it
+//! expected), and blank or whitespace-only lines are skipped.
+
+use std::fmt;
+
+/// One data row of a [`Table`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Row {
+    /// 1-based line of the file where the row starts.
+    pub line: usize,
+    /// The trimmed cells, in file order.
+    pub cells: Vec<String>,
+}
+
+impl Row {
+    /// The cells as `&str`.
+    pub fn cells(&self) -> Vec<&str> {
+        self.cells.iter().map(String::as_str).collect()
+    }
+}
+
+/// A parsed CSV file: the first non-blank row is the header.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Table {
+    /// 1-based line of the header.
+    pub header_line: usize,
+    /// The column labels (trimmed, quotes removed).
+    pub header: Vec<String>,
+    /// The data rows after the header.
+    pub rows: Vec<Row>,
+}
+
+/// A CSV text the `csv` crate could not read (one line, with the file line when known).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CsvError {
+    /// 1-based line, when known.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for CsvError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some(line) => write!(f, "line {line}: {}", self.message),
+            None => write!(f, "{}", self.message),
+        }
+    }
+}
+
+impl std::error::Error for CsvError {}
+
+/// Parses `text` as a comma-separated table; `Ok(None)` when it holds no row at all.
+pub fn parse(text: &str) -> Result<Option<Table>, CsvError> {
+    let mut reader = ::csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(::csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut rows = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| CsvError {
+            line: e.position().map(|p| line_of(text, p)),
+            message: e.to_string().replace('\n', " "),
+        })?;
+        if record.iter().all(str::is_empty) {
+            continue;
+        }
+        let line = record.position().map_or(0, |p| line_of(text, p));
+        rows.push(Row {
+            line,
+            cells: record.iter().map(str::to_string).collect(),
+        });
+    }
+    let mut rows = rows.into_iter();
+    Ok(rows.next().map(|header| Table {
+        header_line: header.line,
+        header: header.cells,
+        rows: rows.collect(),
+    }))
+}
+
+/// The file line of a record: from its byte offset, past the line ends the csv crate skipped before
+/// it (its own line count and offset both leave out the blank lines skipped).
+fn line_of(text: &str, position: &::csv::Position) -> usize {
+    let start = (position.byte() as usize).min(text.len());
+    let skipped = text.as_bytes()[start..]
+        .iter()
+        .take_while(|&&b| b == b'\n' || b == b'\r')
+        .count();
+    crate::toml::line_at(text, start + skipped)
+}
+
+/// The trimmed cells of one CSV line (no header); a blank line gives no cells.
+pub fn split_row(line: &str) -> Result<Vec<String>, CsvError> {
+    Ok(parse(line)?.map(|t| t.header).unwrap_or_default())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_rows_and_their_lines() {
+        let t = parse("time, a ,\"b\"\n\n0.0,1,2\r\n  \n0.01,3,4,5\n")
+            .unwrap()
+            .unwrap();
+        assert_eq!(t.header_line, 1);
+        assert_eq!(t.header, ["time", "a", "b"]);
+        assert_eq!(t.rows.len(), 2);
+        assert_eq!(
+            (t.rows[0].line, t.rows[0].cells()),
+            (3, vec!["0.0", "1", "2"])
+        );
+        // Rows may be longer or shorter; the caller checks.
+        assert_eq!((t.rows[1].line, t.rows[1].cells.len()), (5, 4));
+    }
+
+    #[test]
+    fn empty_text_has_no_table() {
+        assert_eq!(parse("").unwrap(), None);
+        assert_eq!(parse("\n \n").unwrap(), None);
+    }
+
+    #[test]
+    fn quoted_comma_stays_in_its_cell() {
+        assert_eq!(split_row("1,\"a,b\",3").unwrap(), ["1", "a,b", "3"]);
+        assert_eq!(split_row("1,,3").unwrap(), ["1", "", "3"]);
+    }
+}
