@@ -8,6 +8,8 @@ mod motion_input;
 mod policy;
 mod run_env;
 mod signals;
+#[cfg(test)]
+mod test_support;
 
 use clap::{Parser, Subcommand};
 

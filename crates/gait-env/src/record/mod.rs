@@ -1,11 +1,13 @@
 //! Recording episodes: MCAP for Foxglove ([`mcap_file`], [`scene`]), OpenSim `.mot` ([`MotRecorder`])
-//! and the per-step CSV ([`steps_csv`]).
+//! and the per-step CSV ([`steps_csv`]); gait-analysis records of episodes and of the imitation data
+//! ([`gait`]).
 //!
 //! [`Recorder`] takes the environment after every reset and step and writes, per instant, one
 //! `foxglove.SceneUpdate` and one state message (see [`mcap_file`] for topics and schemas). Log
 //! times run on across episodes: instant k of the whole recording is at k × control step, so
 //! Foxglove's timeline plays the episodes one after another.
 
+pub mod gait;
 pub mod mcap_file;
 pub mod scene;
 pub mod steps_csv;
@@ -17,6 +19,7 @@ use serde_json::{Map, Value, json};
 
 use crate::env::{GaitEnv, StepOutcome};
 use crate::error::EnvError;
+pub use gait::{RecordBuilder, RecordPlan, contact_series, imitation_cycles, imitation_record};
 pub use mcap_file::{McapRecorder, RecordingCounts, SCENE_TOPIC, STATE_TOPIC};
 pub use scene::{Scene, SceneFrame, scene_update};
 pub use steps_csv::StepsCsv;

@@ -792,9 +792,10 @@ mod tests {
     /// data's small left–right difference; the overlay and combined tables are written.
     #[test]
     fn combined_table_and_overlay_with_cycles() {
-        use crate::commands::eval::{RecordPlan, Stats, imitation_cycles, imitation_record};
+        use crate::commands::eval::Stats;
         use gait_analysis::{EventDetection, KinematicEvents, ReportConfig, write_run_report};
-        let spec = crate::commands::eval::tests::thesis_spec();
+        use gait_env::record::{RecordPlan, imitation_cycles, imitation_record};
+        let spec = crate::test_support::thesis_spec();
         let plan = RecordPlan::new(spec.plan()).unwrap();
         let imitation = imitation_cycles(&spec, &plan, 50).unwrap();
         let record = imitation_record(&spec, &plan);

@@ -5,9 +5,9 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use gait_analysis::{ContactSeries, Side, slip_summary};
+use gait_analysis::{Side, slip_summary};
 use musculo::Model;
-use musculo::motion::playback::{ContactPlayback, penetration_summary, play_contacts};
+use musculo::motion::playback::{penetration_summary, play_contacts};
 use musculo::motion::reference::{CycleBlock, ReferenceConfig, build_reference, speed_percentiles};
 use musculo::motion::{AngleUnit, Motion, ReadOptions};
 use serde::Serialize;
@@ -86,38 +86,10 @@ struct ResolvedConfig<'a> {
     cycles: &'a CycleBlock,
 }
 
-/// The playback's sphere series as `gait_analysis` contact series (side from the foot name's
-/// `_r` / `_l` suffix).
-pub fn contact_series(playback: &ContactPlayback) -> anyhow::Result<Vec<ContactSeries>> {
-    playback
-        .spheres
-        .iter()
-        .map(|s| {
-            let side = if s.foot.ends_with("_r") {
-                Side::Right
-            } else if s.foot.ends_with("_l") {
-                Side::Left
-            } else {
-                anyhow::bail!(
-                    "contact `{}`: foot `{}` ends in neither _r nor _l",
-                    s.name,
-                    s.foot
-                )
-            };
-            Ok(ContactSeries {
-                name: s.name.clone(),
-                side,
-                slip_speed: s.slip_speed.clone(),
-                normal_force: s.normal_force.clone(),
-            })
-        })
-        .collect()
-}
-
 /// Prints one slip/penetration report block of `motion` on `model`.
 fn report(label: &str, model: &Model, motion: &Motion) -> anyhow::Result<()> {
     let playback = play_contacts(model, motion)?;
-    let series = contact_series(&playback)?;
+    let series = gait_env::record::contact_series(&playback)?;
     let transition = model
         .contact_forces
         .iter()
