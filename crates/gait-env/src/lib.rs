@@ -32,6 +32,8 @@ pub mod imitation;
 pub mod observation;
 pub mod phase;
 pub mod policy;
+#[cfg(feature = "ppo")]
+pub mod ppo_env;
 pub mod predictor;
 pub mod record;
 pub mod reward;

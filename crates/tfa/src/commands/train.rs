@@ -408,7 +408,7 @@ impl EnvKind {
 /// `n` environments of the configuration's kind.
 fn build_env(config: &TrainConfig, n: usize) -> anyhow::Result<Box<dyn VecEnvironment>> {
     Ok(match config.env {
-        EnvKind::Gait => Box::new(GaitAdapter::new(
+        EnvKind::Gait => Box::new(gait_vec_env(
             config.environment.clone().unwrap_or_else(|| {
                 let mut env = gait_env::EnvConfig::thesis();
                 env.obs = config.obs;
@@ -422,104 +422,18 @@ fn build_env(config: &TrainConfig, n: usize) -> anyhow::Result<Box<dyn VecEnviro
     })
 }
 
-/// `gait_env::VecEnv` seen through `ppo::VecEnvironment` (f32 ↔ f64, status mapping), for the
-/// run's resolved environment configuration. Its snapshot (every environment's simulator and episode state, JSON) is
-/// stored in the checkpoint, so `--resume` continues exactly.
-struct GaitAdapter {
-    inner: gait_env::VecEnv,
-    space: ppo::ActionSpace,
-    actions: Vec<f32>,
-}
-
-impl GaitAdapter {
-    fn new(
-        env_config: gait_env::EnvConfig,
-        predictor: Option<&Path>,
-        num_envs: usize,
-    ) -> anyhow::Result<Self> {
-        // Read only for `augmented` (the thesis config names one for every layout); without a
-        // predictor file, `augmented` fails in `EnvSpec::load` with how to make one.
-        let augmented = env_config.obs == gait_env::ObsLayout::Augmented;
-        let spec = crate::io::env_spec(env_config, predictor.filter(|_| augmented))
-            .context("loading the gait environment")?;
-        let space = ppo::ActionSpace::new(spec.control_ranges()).context("gait control ranges")?;
-        let inner = gait_env::VecEnv::new(spec, num_envs, None)
-            .context("starting the gait environments")?;
-        Ok(Self {
-            inner,
-            space,
-            actions: Vec::new(),
-        })
-    }
-}
-
-impl VecEnvironment for GaitAdapter {
-    fn name(&self) -> &str {
-        "gait"
-    }
-
-    fn num_envs(&self) -> usize {
-        self.inner.num_envs()
-    }
-
-    fn obs_dim(&self) -> usize {
-        self.inner.obs_len()
-    }
-
-    fn action_space(&self) -> &ppo::ActionSpace {
-        &self.space
-    }
-
-    fn reset(&mut self, seed: u64, obs: &mut [f64]) -> Result<(), ppo::EnvError> {
-        let first = self
-            .inner
-            .reset(seed)
-            .map_err(|e| ppo::EnvError(e.to_string()))?;
-        obs.iter_mut().zip(first).for_each(|(o, &x)| *o = x as f64);
-        Ok(())
-    }
-
-    fn step(&mut self, actions: &[f64], out: &mut ppo::StepBatch) -> Result<(), ppo::EnvError> {
-        self.actions.clear();
-        self.actions.extend(actions.iter().map(|&a| a as f32));
-        let d = self.inner.obs_len();
-        let step = self
-            .inner
-            .step(&self.actions)
-            .map_err(|e| ppo::EnvError(e.to_string()))?;
-        out.obs
-            .iter_mut()
-            .zip(step.observations)
-            .for_each(|(o, &x)| *o = x as f64);
-        for (i, status) in step.statuses.iter().enumerate() {
-            out.reward[i] = step.rewards[i] as f64;
-            out.status[i] = match status {
-                gait_env::EpisodeStatus::Running => ppo::EpisodeStatus::Running,
-                gait_env::EpisodeStatus::Terminated(_) => ppo::EpisodeStatus::Terminated,
-                gait_env::EpisodeStatus::Truncated => ppo::EpisodeStatus::Truncated,
-            };
-            if let Some(last) = step.final_observation(i) {
-                out.final_obs[i * d..(i + 1) * d]
-                    .iter_mut()
-                    .zip(last)
-                    .for_each(|(o, &x)| *o = x as f64);
-            }
-        }
-        Ok(())
-    }
-
-    fn snapshot(&self) -> Option<Vec<u8>> {
-        serde_json::to_vec(&self.inner.snapshot()).ok()
-    }
-
-    fn restore(&mut self, state: &[u8]) -> Result<(), ppo::EnvError> {
-        let snapshots: Vec<gait_env::EnvSnapshot> = serde_json::from_slice(state).map_err(|e| {
-            ppo::EnvError(format!("gait environment snapshot in the checkpoint: {e}"))
-        })?;
-        self.inner
-            .restore(&snapshots)
-            .map_err(|e| ppo::EnvError(e.to_string()))
-    }
+/// `num_envs` gait environments of `env_config` (gait-env's [`gait_env::ppo_env::PpoVecEnv`]); the
+/// predictor file is read only for `augmented` (the thesis config names one for every layout).
+fn gait_vec_env(
+    env_config: gait_env::EnvConfig,
+    predictor: Option<&Path>,
+    num_envs: usize,
+) -> anyhow::Result<gait_env::ppo_env::PpoVecEnv> {
+    // Without a predictor file, `augmented` fails in `EnvSpec::load` with how to make one.
+    let augmented = env_config.obs == gait_env::ObsLayout::Augmented;
+    let spec = crate::io::env_spec(env_config, predictor.filter(|_| augmented))
+        .context("loading the gait environment")?;
+    gait_env::ppo_env::PpoVecEnv::new(spec, num_envs).context("starting the gait environments")
 }
 
 /// Trains on `env` in `dir` (fresh, or resumed from `dir/checkpoint.bin`) with a progress bar.
