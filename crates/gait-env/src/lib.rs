@@ -40,6 +40,7 @@ pub mod reward;
 pub mod rollout;
 pub mod soak;
 pub mod vec_env;
+pub mod warm_start;
 
 pub use config::{EnvConfig, EpisodeConfig, RewardConfig};
 pub use env::{

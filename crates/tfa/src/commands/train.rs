@@ -594,7 +594,7 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
 }
 
 /// `--init static-opt`: behaviour-clones the fresh policy on the static-optimization dataset
-/// (`commands::static_opt::warm_start_dataset`), writes iteration 0 to `dir` and a
+/// (`gait_env::warm_start::warm_start_dataset`), writes iteration 0 to `dir` and a
 /// `warm_start.toml` report; PPO then resumes from there.
 fn warm_start(
     config: &TrainConfig,
@@ -608,7 +608,8 @@ fn warm_start(
         .environment
         .clone()
         .context("the run's environment is resolved before the warm start")?;
-    let data = super::static_opt::warm_start_dataset(env_config)?;
+    let spec = gait_env::EnvSpec::load(env_config, None).context("loading the gait environment")?;
+    let data = gait_env::warm_start::warm_start_dataset(&spec)?;
     let bc = ppo::behaviour_cloning::BcConfig {
         seed: config.ppo.seed,
         ..Default::default()
