@@ -51,8 +51,9 @@ pub struct CoordinateLimit {
 pub enum BackendPlan {
     /// tfa's joint-space dynamics: everything it needs is [`SimPlan::dynamics`] (always built).
     JointSpace,
-    /// rapier3d-f64's multibody: how the model maps onto it.
-    Rapier(RapierPlan),
+    /// rapier3d-f64's multibody: how the model maps onto it (boxed: the default backend's plan
+    /// should not carry its size).
+    Rapier(Box<RapierPlan>),
 }
 
 /// The rapier backend's static data: how the model maps onto rapier's multibody.
@@ -133,7 +134,7 @@ impl SimPlan {
         let backend = match config.dynamics {
             DynamicsBackend::Tfa => BackendPlan::JointSpace,
             DynamicsBackend::Rapier => {
-                BackendPlan::Rapier(RapierPlan::new(&model, &spheres, limit_of)?)
+                BackendPlan::Rapier(Box::new(RapierPlan::new(&model, &spheres, limit_of)?))
             }
         };
         let control_names = model
