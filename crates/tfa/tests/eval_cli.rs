@@ -4,12 +4,10 @@
 //! one-line error.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::OnceLock;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::{ok, repo, tfa};
 
 fn scratch() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
@@ -19,24 +17,6 @@ fn scratch() -> &'static Path {
         std::fs::create_dir_all(&d).unwrap();
         d
     })
-}
-
-fn tfa(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tfa"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("tfa runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = tfa(args);
-    assert!(
-        out.status.success(),
-        "tfa {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
 /// The error line of a failing command whose other stderr lines are notes (`tfa: note: …`), e.g.

@@ -4,19 +4,9 @@
 //! configuration is refused.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tfa(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tfa"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("tfa runs")
-}
+mod common;
+use common::{ok, tfa};
 
 fn grid(dir: &Path, iterations: usize, steps: usize) -> PathBuf {
     let path = dir.join(format!("grid-{iterations}-{steps}.toml"));
@@ -32,16 +22,6 @@ fn grid(dir: &Path, iterations: usize, steps: usize) -> PathBuf {
     )
     .unwrap();
     path
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = tfa(args);
-    assert!(
-        out.status.success(),
-        "tfa {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
 #[test]

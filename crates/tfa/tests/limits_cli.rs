@@ -3,27 +3,14 @@
 //! user gives is bounded), and absurd values are refused or reported (`--raise`, out-of-range and
 //! non-finite controls, zero counts that used to exit 0 without their outputs).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::{repo, tfa};
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tfa-limits-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn tfa(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tfa"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("tfa runs")
+    common::scratch("limits", name)
 }
 
 /// Fails quickly (not by an abort: exit status 1 or clap's 2) with `expected` in stderr.

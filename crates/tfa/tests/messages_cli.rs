@@ -3,26 +3,13 @@
 //! value of the wrong type names the file, the line and the field. (Resuming a run with no
 //! checkpoint yet: `run_folder_cli.rs`.)
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::{repo, tfa};
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tfa-messages-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn tfa(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tfa"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("tfa runs")
+    common::scratch("messages", name)
 }
 
 fn error(args: &[&str]) -> String {

@@ -4,23 +4,9 @@
 //! (no coordinate at all) is refused as a motion either way.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tfa(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_tfa"))
-        .current_dir(repo())
-        .args(args)
-        .output()
-        .expect("tfa runs")
-}
-
-fn stderr(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::{repo, stderr, tfa};
 
 /// A scratch folder, removed on drop.
 struct Scratch(PathBuf);

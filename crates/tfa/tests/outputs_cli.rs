@@ -2,19 +2,9 @@
 //! command with several outputs (`static-opt --id-out`, `record --mot`) writes all of them or none.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tfa(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_tfa"))
-        .current_dir(repo())
-        .args(args)
-        .output()
-        .expect("tfa runs")
-}
+mod common;
+use common::{repo, stderr, tfa};
 
 /// A fresh scratch folder, removed on drop.
 struct Scratch(PathBuf);
@@ -50,10 +40,6 @@ impl Drop for Scratch {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.0);
     }
-}
-
-fn stderr(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// The first five frames of the thesis motion (static optimization of them takes milliseconds).

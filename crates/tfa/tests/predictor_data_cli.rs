@@ -3,26 +3,12 @@
 //! is replaced, and a dataset with a flipped byte is refused.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use muscle_predictor::{Dataset, DatasetHeader};
 use nn::Matrix;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tfa(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_tfa"))
-        .current_dir(repo())
-        .args(args)
-        .output()
-        .expect("tfa runs")
-}
-
-fn stderr(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::{stderr, tfa};
 
 /// `n` rows of 2 inputs and one muscle's 3 outputs, from a simple deterministic formula; `shift`
 /// changes every value (another dataset of the same size).

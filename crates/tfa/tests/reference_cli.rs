@@ -2,23 +2,13 @@
 //! with the command recorded in `data/README.md` gives the same file; the report shows the slip
 //! removed; the output loads as imitation data; bad input is a one-line error naming the file.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::{repo, tfa};
 
 fn scratch(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("tfa-reference-{}-{name}", std::process::id()))
-}
-
-fn tfa(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_tfa"))
-        .current_dir(repo())
-        .args(args)
-        .output()
-        .expect("running tfa")
 }
 
 /// The median in a report line `both: slip median <x> m/s` of the block starting at `label`.

@@ -6,38 +6,18 @@
 //! differ by `[[grid.env]]` variants. Tiny runs (1 iteration, 2 workers × 32 steps).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::{fails, repo};
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tfa-run-env-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("run-env-cli", name)
 }
 
-fn tfa(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tfa"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("tfa runs")
-}
-
+/// stdout and stderr of a successful run.
 fn ok(args: &[&str]) -> (String, String) {
-    let out = tfa(args);
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "tfa {args:?}: {stderr}");
-    (String::from_utf8_lossy(&out.stdout).into_owned(), stderr)
-}
-
-fn fails(args: &[&str]) -> String {
-    let out = tfa(args);
-    assert!(!out.status.success(), "tfa {args:?} succeeded");
-    String::from_utf8_lossy(&out.stderr).into_owned()
+    let out = common::succeeds(args);
+    (common::stdout(&out), common::stderr(&out))
 }
 
 const TINY: [&str; 10] = [

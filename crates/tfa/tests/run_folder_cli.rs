@@ -4,39 +4,19 @@
 //! resumes; a run stopped before its first checkpoint resumes from iteration 0.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::{fails, repo};
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tfa-run-folder-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("run-folder", name)
 }
 
-fn tfa(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tfa"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("tfa runs")
-}
-
+/// stderr of a successful run.
 fn ok(args: &[&str]) -> String {
-    let out = tfa(args);
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "tfa {args:?}: {stderr}");
-    stderr
-}
-
-fn fails(args: &[&str]) -> String {
-    let out = tfa(args);
-    assert!(!out.status.success(), "tfa {args:?} succeeded");
-    String::from_utf8_lossy(&out.stderr).into_owned()
+    common::stderr(&common::succeeds(args))
 }
 
 const TINY: [&str; 12] = [

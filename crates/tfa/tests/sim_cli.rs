@@ -1,20 +1,10 @@
 //! `tfa sim` end to end: the airborne OpenSim fixture's start (imitation frame 0, pelvis raised 1 m) and
 //! controls (`tests/fixtures/forward/*.csv`, written by `tools/opensim_forward.py`), and bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tfa(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_tfa"))
-        .current_dir(repo())
-        .args(args)
-        .output()
-        .expect("tfa runs")
-}
+mod common;
+use common::{repo, tfa};
 
 fn read(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let mut reader = csv::Reader::from_path(path).expect("csv");
