@@ -1,0 +1,300 @@
+//! Loading: both files read and parsed, error contexts (file, line, field) for each, and the
+//! entry point [`load`] that runs the per-part loaders of [`crate::model::parts`].
+
+use super::*;
+
+pub(super) struct TomlCx<'a> {
+    pub(super) path: PathBuf,
+    pub(super) text: &'a str,
+}
+
+impl TomlCx<'_> {
+    pub(super) fn err(&self, field: impl Into<String>, message: impl Into<String>) -> ModelError {
+        let field = field.into();
+        ModelError::Toml {
+            path: self.path.clone(),
+            line: self.line_of(&field),
+            field,
+            message: message.into(),
+        }
+    }
+
+    /// Best-effort line of a named entry: the line of `name = "<last name in the field path>"`.
+    pub(super) fn line_of(&self, field: &str) -> Option<usize> {
+        // Only `<list>.<name>…` fields name an entry (e.g. `muscles.rect_fem_r.path[2].body`).
+        let mut parts = field.split('.');
+        let list = parts.next()?;
+        if list.contains('[') {
+            return None;
+        }
+        let name = parts.next()?.split('[').next()?;
+        let needle = format!("name = \"{name}\"");
+        self.text
+            .find(&needle)
+            .map(|off| formats::toml::line_at(self.text, off))
+    }
+}
+
+/// The parameter structs are not `deny_unknown_fields` (other modules own them), so their tables
+/// are checked here: every key must be a field of the struct.
+pub(super) fn check_param_keys(tc: &TomlCx<'_>) -> Result<(), ModelError> {
+    // Syntax errors are reported (with their line) by the typed parse that follows.
+    let Ok(doc) = tc.text.parse::<toml::Table>() else {
+        return Ok(());
+    };
+    let keys = |v: toml::Value| -> Vec<String> {
+        v.as_table()
+            .map(|t| t.keys().cloned().collect())
+            .unwrap_or_default()
+    };
+    let thelen = keys(to_value(&ThelenParams::OPENSIM_DEFAULTS));
+    let actuator = keys(to_value(&CoordinateActuatorParams {
+        optimal_force: 0.0,
+        min_control: 0.0,
+        max_control: 0.0,
+        activation: Some(crate::forces::ActuatorActivation {
+            activation_time_constant: 0.0,
+            default_activation: 0.0,
+        }),
+    }));
+    let activation = vec![
+        "activation_time_constant".to_string(),
+        "default_activation".to_string(),
+    ];
+    let limit = keys(to_value(&CoordinateLimitParams {
+        upper_limit: 0.0,
+        upper_stiffness: 0.0,
+        lower_limit: 0.0,
+        lower_stiffness: 0.0,
+        damping: 0.0,
+        transition: 0.0,
+    }));
+    let hc = keys(to_value(&HuntCrossleyParams {
+        stiffness: 0.0,
+        dissipation: 0.0,
+        static_friction: 0.0,
+        dynamic_friction: 0.0,
+        viscous_friction: 0.0,
+        transition_velocity: 0.0,
+    }));
+    let check =
+        |field: String, table: Option<&toml::Value>, known: &[String]| -> Result<(), ModelError> {
+            let Some(table) = table.and_then(|t| t.as_table()) else {
+                return Ok(());
+            };
+            match table.keys().find(|k| !known.contains(k)) {
+                Some(k) => {
+                    let line = tc
+                        .text
+                        .find(&format!("\n{k} ="))
+                        .map(|off| formats::toml::line_at(tc.text, off + 1));
+                    Err(ModelError::Toml {
+                        path: tc.path.clone(),
+                        line,
+                        field: format!("{field}.{k}"),
+                        message: format!("unknown field (expected one of: {})", known.join(", ")),
+                    })
+                }
+                None => Ok(()),
+            }
+        };
+    let list = |key: &str| {
+        doc.get(key)
+            .and_then(|v| v.as_array())
+            .cloned()
+            .unwrap_or_default()
+    };
+    let name = |v: &toml::Value| {
+        v.get("name")
+            .and_then(|n| n.as_str())
+            .unwrap_or("?")
+            .to_string()
+    };
+    for m in list("muscles") {
+        check(
+            format!("muscles.{}.params", name(&m)),
+            m.get("params"),
+            &thelen,
+        )?;
+    }
+    for a in list("actuators") {
+        let p = a.get("params");
+        check(format!("actuators.{}.params", name(&a)), p, &actuator)?;
+        check(
+            format!("actuators.{}.params.activation", name(&a)),
+            p.and_then(|p| p.get("activation")),
+            &activation,
+        )?;
+    }
+    for l in list("limit_forces") {
+        check(
+            format!("limit_forces.{}.params", name(&l)),
+            l.get("params"),
+            &limit,
+        )?;
+    }
+    for h in list("contact_forces") {
+        for (k, c) in h
+            .get("contacts")
+            .and_then(|c| c.as_array())
+            .cloned()
+            .unwrap_or_default()
+            .iter()
+            .enumerate()
+        {
+            check(
+                format!("contact_forces.{}.contacts[{k}].params", name(&h)),
+                c.get("params"),
+                &hc,
+            )?;
+        }
+    }
+    Ok(())
+}
+
+pub(super) fn read(path: &Path) -> Result<String, ModelError> {
+    std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+        path: path.to_path_buf(),
+        error: source,
+    })
+}
+
+/// URDF context: errors name the file, element and line.
+pub(super) struct UrdfCx {
+    pub(super) path: PathBuf,
+}
+
+impl UrdfCx {
+    pub(super) fn err(&self, el: &Element, message: impl Into<String>) -> ModelError {
+        ModelError::Element {
+            path: self.path.clone(),
+            line: el.line,
+            element: el.tag.clone(),
+            name: el.name().to_string(),
+            message: message.into(),
+        }
+    }
+
+    pub(super) fn attr<'e>(&self, el: &'e Element, key: &str) -> Result<&'e str, ModelError> {
+        el.attribute(key)
+            .ok_or_else(|| self.err(el, format!("missing attribute `{key}`")))
+    }
+
+    /// A finite number (a NaN or infinity is refused here, naming the URDF line, rather than by
+    /// the model validation, which cannot tell which file a value came from).
+    pub(super) fn num(&self, el: &Element, key: &str) -> Result<f64, ModelError> {
+        let t = self.attr(el, key)?;
+        match t.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(_) => Err(self.err(
+                el,
+                format!("attribute `{key}` = `{t}` is not a finite number"),
+            )),
+            Err(_) => Err(self.err(el, format!("attribute `{key}` = `{t}` is not a number"))),
+        }
+    }
+
+    pub(super) fn vec3(&self, el: &Element, key: &str) -> Result<[f64; 3], ModelError> {
+        let t = self.attr(el, key)?;
+        let v: Vec<f64> = t
+            .split_whitespace()
+            .map(|x| x.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| self.err(el, format!("attribute `{key}` = `{t}` is not 3 numbers")))?;
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(self.err(
+                el,
+                format!("attribute `{key}` = `{t}` is not 3 finite numbers"),
+            ));
+        }
+        v.try_into()
+            .map_err(|_| self.err(el, format!("attribute `{key}` = `{t}` is not 3 numbers")))
+    }
+
+    pub(super) fn child<'e>(&self, el: &'e Element, tag: &str) -> Result<&'e Element, ModelError> {
+        el.child(tag)
+            .ok_or_else(|| self.err(el, format!("missing <{tag}>")))
+    }
+
+    /// `<origin xyz rpy>` child (identity when absent).
+    pub(super) fn origin(&self, el: &Element) -> Result<([f64; 3], [f64; 3]), ModelError> {
+        match el.child("origin") {
+            Some(o) => Ok((
+                if o.attribute("xyz").is_some() {
+                    self.vec3(o, "xyz")?
+                } else {
+                    [0.0; 3]
+                },
+                if o.attribute("rpy").is_some() {
+                    self.vec3(o, "rpy")?
+                } else {
+                    [0.0; 3]
+                },
+            )),
+            None => Ok(([0.0; 3], [0.0; 3])),
+        }
+    }
+}
+
+pub(in crate::model) fn load(stem: &Path) -> Result<Model, ModelError> {
+    let urdf_path = with_ext(stem, "urdf");
+    let toml_path = with_ext(stem, "toml");
+    let toml_text = read(&toml_path)?;
+    let urdf_text = read(&urdf_path)?;
+    let tc = TomlCx {
+        path: toml_path.clone(),
+        text: &toml_text,
+    };
+    check_param_keys(&tc)?;
+    let t: TomlModel =
+        formats::toml::parse(&toml_text, &toml_path).map_err(|e| ModelError::Toml {
+            path: e.file,
+            line: e.line,
+            field: e.field.unwrap_or_else(|| "(document)".into()),
+            message: e.message,
+        })?;
+    if t.format != FORMAT {
+        return Err(tc.err(
+            "format",
+            format!("`{}` is not supported (expected `{FORMAT}`)", t.format),
+        ));
+    }
+    let uc = UrdfCx {
+        path: urdf_path.clone(),
+    };
+    let root = xml::parse(&urdf_path, &urdf_text)?;
+    if root.tag != "robot" {
+        return Err(uc.err(&root, "expected the root element <robot>"));
+    }
+    let mut links: HashMap<&str, &Element> = HashMap::new();
+    let mut urdf_joints: HashMap<&str, &Element> = HashMap::new();
+    for c in &root.children {
+        let map = match c.tag.as_str() {
+            "link" => &mut links,
+            "joint" => &mut urdf_joints,
+            _ => return Err(uc.err(c, "unsupported element (expected link or joint)")),
+        };
+        let name = uc.attr(c, "name")?;
+        if map.insert(name, c).is_some() {
+            return Err(uc.err(c, "name used twice"));
+        }
+    }
+    let s = Sources {
+        tc,
+        uc,
+        t,
+        links,
+        urdf_joints,
+        urdf_path: urdf_path.clone(),
+        toml_path: toml_path.clone(),
+        root: &root,
+    };
+    let bodies = load_bodies(&s)?;
+    let mut model = load_skeleton(&s, bodies)?;
+    load_chains(&s, &mut model)?;
+    load_forces(&s, &mut model)?;
+    load_contact(&s, &mut model)?;
+    check_limits(&s, &model)?;
+    model.validate().map_err(|e| e.in_file(toml_path.clone()))?;
+    Ok(model)
+}
