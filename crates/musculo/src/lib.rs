@@ -1,6 +1,7 @@
 //! musculo — the musculoskeletal simulator of tfa: OpenSim model import, kinematics and muscle path
-//! geometry, Thelen-2003 muscles, activation actuators, limit forces and Hunt–Crossley foot contact on a
-//! rapier3d multibody.
+//! geometry, Thelen-2003 muscles, activation actuators, limit forces and Hunt–Crossley foot contact,
+//! stepped by tfa's own joint-space dynamics in OpenSim's generalized coordinates (the default) or on
+//! a rapier3d-f64 multibody (`DynamicsBackend::Rapier`); inverse dynamics and static optimization.
 #![forbid(unsafe_code)]
 
 pub mod dynamics;
