@@ -1,4 +1,4 @@
-//! Stage 3 — reads body poses, Jacobians and velocities; writes each contact sphere's Hunt–Crossley
+//! Stage 5 — reads body poses, Jacobians and velocities; writes each contact sphere's Hunt–Crossley
 //! force (on the sphere's body, with its point of application), each foot's total ground reaction
 //! force, each sphere's damping coefficients (the tfa integrator makes them implicit) and, with the
 //! rapier backend, the diagonal contact damping handed to rapier.

@@ -1,4 +1,4 @@
-//! Stage 4a (tfa backend) — reads body poses, Jacobians and velocities, `tau`, the sphere forces and
+//! Stage 6 (tfa backend) — reads body poses, Jacobians and velocities, `tau`, the sphere forces and
 //! the limit and contact damping; writes the joint-space equations of motion at the current state:
 //! mass matrix M (composite rigid bodies), bias c(q, q̇) (recursive Newton–Euler), generalized force f = τ + Σ J_Pᵀ F_P − c and damping matrix
 //! D = diag(limit damping) + Σ J_Pᵀ D_P J_P (free coordinates; see [`crate::dynamics`]).

@@ -1,4 +1,4 @@
-//! Stage 2 — reads activations, fibre lengths, path geometry, actuator states and `q`, `q̇`; writes
+//! Stage 4 — reads activations, fibre lengths, path geometry, actuator states and `q`, `q̇`; writes
 //! every muscle's outputs, the generalized forces `tau` of muscles (τ = r·T) and of the explicit part of
 //! the limit forces, each actuator's reported state (force a·optimal_force, speed, power), and the
 //! spring-damper linearisation of each coordinate limit force. With the tfa backend `tau` also holds the

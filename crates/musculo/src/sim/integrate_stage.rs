@@ -1,4 +1,4 @@
-//! Stage 4b (tfa backend, the default) — advances the state one substep of h by the trapezoidal rule
+//! Stages 1 and 7 (tfa backend, the default) — advances the state one substep of h by the trapezoidal rule
 //! in OpenSim's generalized coordinates, linearised once about an explicit (velocity-Verlet)
 //! prediction, with the substep halved where its local error estimate is too large:
 //!

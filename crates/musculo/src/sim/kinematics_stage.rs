@@ -1,4 +1,4 @@
-//! Stage 1 — reads rapier's generalized coordinates and speeds; writes `q`, `q̇` (at the step time,
+//! Stage 2 — reads rapier's generalized coordinates and speeds; writes `q`, `q̇` (at the step time,
 //! from rapier's mid-substep speeds), the OpenSim body
 //! poses, Jacobians and velocities, and every muscle's path geometry (MTU length, lengthening speed,
 //! moment arms).

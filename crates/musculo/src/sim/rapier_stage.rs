@@ -1,4 +1,4 @@
-//! Stage 4 with the rapier backend ([`super::DynamicsBackend::Rapier`]) — reads the held forces
+//! Stages 1, 6 and 7 with the rapier backend ([`super::DynamicsBackend::Rapier`]) — reads the held forces
 //! (`tau`, limit spring-dampers, sphere forces) and the controls; applies them to rapier, advances
 //! rapier one substep, then advances the muscle and actuator states to the new configuration and
 //! re-evaluates the force stages there. Also the reset and restore of this backend.

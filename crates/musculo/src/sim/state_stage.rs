@@ -1,4 +1,4 @@
-//! Stage 3b — the muscle and actuator states: advanced over a substep to the configuration just
+//! Stage 3 — the muscle and actuator states: advanced over a substep to the configuration just
 //! reached (activation and fibre length by backward Euler solved to convergence, actuator activation
 //! exactly), set to their defaults with fibres at equilibrium on reset, and restored from snapshots;
 //! also the initial coordinates of a reset.
