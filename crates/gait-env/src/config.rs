@@ -158,7 +158,7 @@ impl EnvConfig {
 
     /// Reads a config file (every field required except `[sim]`).
     pub fn from_file(path: &Path) -> Result<EnvConfig, EnvError> {
-        let config: EnvConfig = formats::toml::read(path).map_err(config_error)?;
+        let config: EnvConfig = formats::toml::read(path)?;
         config.validate(path)?;
         Ok(config)
     }
@@ -232,17 +232,9 @@ impl EnvConfig {
 }
 
 fn parse(text: &str, path: &Path) -> Result<EnvConfig, EnvError> {
-    let config: EnvConfig = formats::toml::parse(text, path).map_err(config_error)?;
+    let config: EnvConfig = formats::toml::parse(text, path)?;
     config.validate(path)?;
     Ok(config)
-}
-
-fn config_error(e: formats::toml::TomlError) -> EnvError {
-    EnvError::Config {
-        problem: e.problem(),
-        file: e.file,
-        line: e.line,
-    }
 }
 
 #[cfg(test)]

@@ -109,3 +109,14 @@ impl From<SimError> for EnvError {
         EnvError::Sim(error)
     }
 }
+
+/// A config file's TOML error: the file, the line and `table.key: message`.
+impl From<formats::toml::TomlError> for EnvError {
+    fn from(e: formats::toml::TomlError) -> Self {
+        EnvError::Config {
+            problem: e.problem(),
+            file: e.file,
+            line: e.line,
+        }
+    }
+}

@@ -211,18 +211,6 @@ fn start_at_origin_shifts_pelvis_and_goal_together() {
     assert!((target[0] - (m.frame(f + 1)[tx] - m.frame(f)[tx])).abs() < 1e-12);
 }
 
-/// A stand-in predictor: the normalised-muscle slots get 0.5 + index/100 (checks the wiring only).
-struct FixedPredictor;
-
-impl MusclePredictor for FixedPredictor {
-    fn predict(&self, reduced: &[f32], out: &mut [f32]) {
-        assert_eq!((reduced.len(), out.len()), (N_REDUCED, N_MUSCLE_VALUES));
-        for (k, o) in out.iter_mut().enumerate() {
-            *o = 0.5 + k as f32 / 100.0;
-        }
-    }
-}
-
 #[test]
 fn augmented_observation_appends_the_prediction() {
     let mut config = common::thesis_config();
@@ -233,7 +221,7 @@ fn augmented_observation_appends_the_prediction() {
         common::motion(),
         &file,
         config,
-        Some(Arc::new(FixedPredictor)),
+        Some(Arc::new(common::FixedPredictor)),
     )
     .unwrap();
     let reduced = common::spec_with(|c| c.obs = ObsLayout::Reduced);

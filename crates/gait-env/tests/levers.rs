@@ -196,7 +196,7 @@ fn phase_input_appends_sin_cos_after_every_layout() {
         common::motion(),
         &file,
         config,
-        Some(Arc::new(FixedPredictor)),
+        Some(Arc::new(common::FixedPredictor)),
     )
     .unwrap();
     let mut g = GaitEnv::new(augmented.clone(), 0);
@@ -206,18 +206,6 @@ fn phase_input_appends_sin_cos_after_every_layout() {
     assert_eq!(obs[90], 0.5 + 44.0 / 100.0);
     let angle = std::f64::consts::TAU * augmented.phase().unwrap().at(0);
     assert_eq!(obs[91..], [angle.sin() as f32, angle.cos() as f32]);
-}
-
-/// The predictor sees exactly the reduced 46 and writes the 45 (it asserts the lengths).
-struct FixedPredictor;
-
-impl MusclePredictor for FixedPredictor {
-    fn predict(&self, reduced: &[f32], out: &mut [f32]) {
-        assert_eq!((reduced.len(), out.len()), (N_REDUCED, N_MUSCLE_VALUES));
-        for (k, o) in out.iter_mut().enumerate() {
-            *o = 0.5 + k as f32 / 100.0;
-        }
-    }
 }
 
 /// Data too short for a stride: a clear error naming the file and the lever.

@@ -145,7 +145,7 @@ impl PredictorConfig {
 
     /// Reads a config file (every field required).
     pub fn from_file(path: &Path) -> Result<PredictorConfig, PredictorError> {
-        let config: PredictorConfig = formats::toml::read(path).map_err(config_error)?;
+        let config: PredictorConfig = formats::toml::read(path)?;
         config.validate(path)?;
         Ok(config)
     }
@@ -210,17 +210,9 @@ impl PredictorConfig {
 }
 
 fn parse(text: &str, path: &Path) -> Result<PredictorConfig, PredictorError> {
-    let config: PredictorConfig = formats::toml::parse(text, path).map_err(config_error)?;
+    let config: PredictorConfig = formats::toml::parse(text, path)?;
     config.validate(path)?;
     Ok(config)
-}
-
-fn config_error(e: formats::toml::TomlError) -> PredictorError {
-    PredictorError::Config {
-        problem: e.problem(),
-        file: e.file,
-        line: e.line,
-    }
 }
 
 #[cfg(test)]

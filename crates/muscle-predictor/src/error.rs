@@ -67,3 +67,14 @@ impl PredictorError {
         }
     }
 }
+
+/// A config file's TOML error: the file, the line and `table.key: message`.
+impl From<formats::toml::TomlError> for PredictorError {
+    fn from(e: formats::toml::TomlError) -> Self {
+        PredictorError::Config {
+            problem: e.problem(),
+            file: e.file,
+            line: e.line,
+        }
+    }
+}

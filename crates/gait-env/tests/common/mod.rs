@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
 
-use gait_env::{EnvConfig, EnvSpec};
+use gait_env::observation::{N_MUSCLE_VALUES, N_REDUCED};
+use gait_env::{EnvConfig, EnvSpec, MusclePredictor};
 use musculo::Model;
 use musculo::motion::Motion;
 
@@ -59,4 +60,17 @@ pub fn truncated_motion(n: usize) -> Motion {
         s.truncate(n * c);
     }
     m
+}
+
+/// A stand-in predictor: the normalised-muscle slots get 0.5 + index/100 (checks the wiring only);
+/// it asserts that it sees exactly the reduced 46 and writes the 45.
+pub struct FixedPredictor;
+
+impl MusclePredictor for FixedPredictor {
+    fn predict(&self, reduced: &[f32], out: &mut [f32]) {
+        assert_eq!((reduced.len(), out.len()), (N_REDUCED, N_MUSCLE_VALUES));
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = 0.5 + k as f32 / 100.0;
+        }
+    }
 }
