@@ -6,8 +6,7 @@ mod common;
 use std::sync::Arc;
 
 use gait_env::{
-    EnvSpec, EpisodeStatus, GaitEnv, MusclePredictor, N_MUSCLE_VALUES, N_REDUCED, ObsLayout,
-    Policy, TerminationReason, ZeroPolicy,
+    EnvSpec, EpisodeStatus, GaitEnv, N_REDUCED, ObsLayout, Policy, TerminationReason, ZeroPolicy,
 };
 
 #[test]

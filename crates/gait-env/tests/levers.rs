@@ -7,8 +7,7 @@ mod common;
 use std::sync::Arc;
 
 use gait_env::{
-    EnvSpec, EpisodeStatus, GaitEnv, MusclePredictor, N_COMPLETE, N_MUSCLE_VALUES, N_PHASE,
-    N_REDUCED, ObsLayout, TerminationReason,
+    EnvSpec, EpisodeStatus, GaitEnv, N_COMPLETE, N_PHASE, N_REDUCED, ObsLayout, TerminationReason,
 };
 
 /// Reference-state initialisation: the drawn frame sets every coordinate *and* speed, the first step
