@@ -23,6 +23,7 @@
 //! }
 //! # Ok::<(), gait_env::EnvError>(())
 //! ```
+#![forbid(unsafe_code)]
 
 pub mod config;
 pub mod env;
@@ -32,12 +33,15 @@ pub mod imitation;
 pub mod observation;
 pub mod phase;
 pub mod policy;
+#[cfg(feature = "ppo")]
+pub mod ppo_env;
 pub mod predictor;
 pub mod record;
 pub mod reward;
 pub mod rollout;
 pub mod soak;
 pub mod vec_env;
+pub mod warm_start;
 
 pub use config::{EnvConfig, EpisodeConfig, RewardConfig};
 pub use env::{

@@ -9,6 +9,7 @@
 //! - [`envs`]: native CartPole-v1 and Pendulum-v1.
 //! - [`distributed`]: the iteration split into rollout workers and a learner (Ray, via Python).
 //! - [`export`]: a checkpoint's networks, normaliser and action head as plain data (JSON).
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod behaviour_cloning;

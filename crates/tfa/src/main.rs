@@ -1,5 +1,6 @@
 //! `tfa`: the command-line interface. Thin by design: parse flags, load configs, call the libraries,
 //! write outputs. Each subcommand lives in its own file under `commands/`.
+#![deny(clippy::undocumented_unsafe_blocks)]
 
 mod commands;
 mod io;
@@ -7,6 +8,8 @@ mod motion_input;
 mod policy;
 mod run_env;
 mod signals;
+#[cfg(test)]
+mod test_support;
 
 use clap::{Parser, Subcommand};
 

@@ -42,18 +42,15 @@ use std::sync::Arc;
 
 use anyhow::{Context, bail};
 use gait_analysis::{
-    CYCLE_POINTS, ContactSeries, EpisodeRecord, EventDetection, GaitQuality, GaitSummary, Joint,
-    KinematicEvents, ProsthesisTorques, QualitySettings, ReportConfig, RunCycles, RunReport,
-    SagittalPoint, Side, StickPoints, VerticalGrf, collect_cycles, gait_quality, imitation_summary,
+    CYCLE_POINTS, EpisodeRecord, EventDetection, GaitQuality, GaitSummary, KinematicEvents,
+    QualitySettings, ReportConfig, RunCycles, RunReport, collect_cycles, gait_quality,
     left_right_markdown, model_imitation_markdown, plot_run_overlay, plot_stick_figure,
     quality_csv, quality_episodes_csv, quality_episodes_markdown, quality_markdown, quality_rows,
     write_run_report,
 };
+use gait_env::record::{RecordBuilder, RecordPlan, imitation_cycles, imitation_record};
 use gait_env::rollout::run_episodes;
 use gait_env::{EnvConfig, EnvSpec, EpisodeSummary, GaitEnv, MusclePredictor};
-use musculo::kinematics::Pose;
-use musculo::sim::SimPlan;
-use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -101,7 +98,7 @@ pub struct EvalArgs {
 
 /// The evaluation settings as written to `config.toml`.
 #[derive(Debug, Clone, Serialize)]
-struct EvalSettings {
+struct ResolvedEvalSettings {
     run: PathBuf,
     checkpoint: PathBuf,
     checkpoint_iteration: u64,
@@ -130,7 +127,7 @@ struct QualityConfig {
 /// Everything `config.toml` of an evaluation holds.
 #[derive(Debug, Clone, Serialize)]
 struct ResolvedEvalConfig<'a> {
-    eval: EvalSettings,
+    eval: ResolvedEvalSettings,
     train: &'a TrainConfig,
     env: &'a EnvConfig,
 }
@@ -334,10 +331,7 @@ fn load_predictor(
             "{}: obs = augmented needs the muscle predictor it was trained with (--predictor FILE)",
             run.dir.join("config.toml").display()
         ),
-        Some(path) => Ok(Some(
-            muscle_predictor::Predictor::load_for_env(path)
-                .with_context(|| format!("--predictor {}", path.display()))?,
-        )),
+        Some(path) => Ok(Some(crate::io::load_predictor(path)?)),
     }
 }
 
@@ -476,7 +470,7 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalOutcome> {
         imitation: imitation.as_ref().ok().cloned(),
         quality: quality.as_ref().ok().cloned(),
     };
-    let settings = EvalSettings {
+    let settings = ResolvedEvalSettings {
         run: run.dir.clone(),
         checkpoint: run.checkpoint.clone(),
         checkpoint_iteration: template.inner().iteration(),
@@ -543,323 +537,6 @@ fn run_episode(
     ))
 }
 
-/// The imitation data as a record: joint angles, `pelvis_tx` and, from the model's kinematics at every
-/// frame, the landmarks (no forces). Its `contacts` stay `None`: the kinematic playback of
-/// `tfa reference` (penetration and Hertz force per sphere without dynamics) is what will fill them,
-/// and the gait-quality table then reports the reference's slip with no other change.
-pub fn imitation_record(spec: &EnvSpec, plan: &RecordPlan) -> EpisodeRecord {
-    let imitation = spec.imitation();
-    let motion = imitation.motion();
-    let kinematics = &spec.plan().kinematics;
-    let mut poses = vec![Pose::IDENTITY; spec.model().bodies.len()];
-    let mut builder = RecordBuilder::new(plan, spec.config().sim.control_dt);
-    for f in 0..imitation.n_frames() {
-        let q = imitation.coordinates(f);
-        kinematics.body_poses(q, &mut poses);
-        builder.push_kinematics(motion.time[f], q, &poses, spec.plan());
-    }
-    let mut record = builder.finish();
-    // The reference's foot slip comes from playing it kinematically on the model (`tfa reference`).
-    let series = musculo::motion::playback::play_contacts(spec.model(), motion)
-        .map_err(anyhow::Error::from)
-        .and_then(|playback| crate::commands::reference::contact_series(&playback));
-    if let Ok(series) = series
-        && series.iter().all(|s| s.slip_speed.len() == record.len())
-    {
-        record.contacts = Some(series);
-    }
-    record
-}
-
-/// The imitation data as gait cycles (kinematic events), or why not.
-pub fn imitation_cycles(
-    spec: &EnvSpec,
-    plan: &RecordPlan,
-    cycles: usize,
-) -> Result<GaitSummary, String> {
-    imitation_summary(
-        &[imitation_record(spec, plan)],
-        &EventDetection::Kinematic(KinematicEvents::default()),
-        cycles,
-    )
-    .map_err(|e| format!("{}: {e}", spec.config().imitation.display()))
-}
-
-/// Model indices of everything an [`EpisodeRecord`] holds.
-#[derive(Debug, Clone)]
-pub struct RecordPlan {
-    /// `[side][joint]` coordinate indices (hip flexion, knee angle, ankle angle), right then left.
-    angles: [[usize; 3]; 2],
-    /// Index in `SimData::feet` of the right and left foot.
-    feet: [usize; 2],
-    /// `knee_actuator`, `ankle_actuator` in `SimData::actuators`.
-    actuators: Option<[usize; 2]>,
-    /// Right-leg muscles: (name, index).
-    muscles: Vec<(String, usize)>,
-    /// Pelvis body.
-    pelvis: usize,
-    /// Head body and its centre of mass in the body frame.
-    head: (usize, Vector3<f64>),
-    /// `[side][hip, knee, ankle]`: (child body, joint centre in that body).
-    joints: [[(usize, Vector3<f64>); 3]; 2],
-    /// `[side]`: heel sphere, toe spheres (indices in `SimPlan::spheres`).
-    heel: [usize; 2],
-    toes: [Vec<usize>; 2],
-    /// `pelvis_tx` coordinate.
-    pelvis_tx: usize,
-    /// Every sphere of the two feet: (index in `SimPlan::spheres`, name, foot).
-    spheres: Vec<(usize, String, Side)>,
-    /// The feet's Hunt–Crossley friction transition velocity v_trans (m/s), shared by every sphere.
-    pub transition_velocity: f64,
-}
-
-impl RecordPlan {
-    /// Resolves the names of the thesis model (`hip_r`…`ankle_l` joints, `foot_r`/`foot_l`
-    /// contact forces, `r_heel`/`r_toe*` spheres, `knee_actuator`, `ankle_actuator`, `head`).
-    pub fn new(plan: &SimPlan) -> anyhow::Result<RecordPlan> {
-        let model = &plan.model;
-        let missing = |kind: &str, name: &str| {
-            anyhow::anyhow!(
-                "model `{}`: no {kind} `{name}` (the gait analysis needs it)",
-                model.name
-            )
-        };
-        let coordinate = |name: String| {
-            model
-                .coordinate_index(&name)
-                .ok_or_else(|| missing("coordinate", &name))
-        };
-        let body = |name: &str| model.body_index(name).ok_or_else(|| missing("body", name));
-        let mut angles = [[0; 3]; 2];
-        let mut joints = [[(0, Vector3::zeros()); 3]; 2];
-        let mut feet = [0; 2];
-        let mut heel = [0; 2];
-        let mut toes = [Vec::new(), Vec::new()];
-        let mut foot_spheres = Vec::new();
-        for (s, side) in Side::BOTH.into_iter().enumerate() {
-            let suffix = side.suffix();
-            for (j, joint) in Joint::ALL.into_iter().enumerate() {
-                angles[s][j] = coordinate(joint.coordinate(side))?;
-                let name = format!("{}_{suffix}", joint.label());
-                let index = model
-                    .joint_index(&name)
-                    .ok_or_else(|| missing("joint", &name))?;
-                let joint = &model.joints[index];
-                joints[s][j] = (joint.child, Vector3::from(joint.child_frame.translation));
-            }
-            let foot = format!("foot_{suffix}");
-            feet[s] = plan
-                .feet
-                .iter()
-                .position(|f| *f == foot)
-                .ok_or_else(|| missing("contact force", &foot))?;
-            let prefix = format!("{suffix}_");
-            let spheres = plan
-                .spheres
-                .iter()
-                .enumerate()
-                .filter(|(_, sp)| sp.foot == feet[s] && sp.name.starts_with(&prefix));
-            for (i, sphere) in spheres {
-                foot_spheres.push((i, sphere.name.clone(), side));
-                if sphere.name.contains("heel") {
-                    heel[s] = i;
-                } else if sphere.name.contains("toe") {
-                    toes[s].push(i);
-                }
-            }
-            let heel_name = format!("{suffix}_heel");
-            if plan
-                .spheres
-                .get(heel[s])
-                .is_none_or(|sp| sp.name != heel_name)
-            {
-                return Err(missing("contact sphere", &heel_name));
-            }
-            if toes[s].is_empty() {
-                return Err(missing("contact sphere", &format!("{suffix}_toe*")));
-            }
-        }
-        let actuators = match (
-            model.actuator_index("knee_actuator"),
-            model.actuator_index("ankle_actuator"),
-        ) {
-            (Some(k), Some(a)) => Some([k, a]),
-            _ => None,
-        };
-        let muscles = model
-            .muscles
-            .iter()
-            .enumerate()
-            .filter(|(_, m)| m.name.ends_with("_r"))
-            .map(|(i, m)| (m.name.clone(), i))
-            .collect();
-        let head = body("head")?;
-        // One v_trans for the slip shares: the model's own, which OpenSim sets per force element.
-        let transition_velocity = plan.spheres[foot_spheres[0].0].contact.transition_velocity;
-        if let Some((i, name, _)) = foot_spheres
-            .iter()
-            .find(|(i, _, _)| plan.spheres[*i].contact.transition_velocity != transition_velocity)
-        {
-            anyhow::bail!(
-                "model `{}`: contact sphere `{name}` has a friction transition velocity of {} m/s, \
-                 `{}` {transition_velocity} m/s (the slip measure expects one value for both feet)",
-                model.name,
-                plan.spheres[*i].contact.transition_velocity,
-                foot_spheres[0].1
-            );
-        }
-        Ok(RecordPlan {
-            angles,
-            feet,
-            actuators,
-            muscles,
-            pelvis: body("pelvis")?,
-            head: (head, Vector3::from(model.bodies[head].mass_center)),
-            joints,
-            heel,
-            toes,
-            pelvis_tx: coordinate("pelvis_tx".to_string())?,
-            spheres: foot_spheres,
-            transition_velocity,
-        })
-    }
-}
-
-/// Accumulates the samples of one episode (or of the imitation data) into an [`EpisodeRecord`].
-/// Recording stops at the first non-finite sample (a diverged final step).
-struct RecordBuilder<'p> {
-    plan: &'p RecordPlan,
-    record: EpisodeRecord,
-    grf: VerticalGrf,
-    torques: ProsthesisTorques,
-    forces: Vec<Vec<f64>>,
-    points: StickPoints,
-    pelvis_tx: Vec<f64>,
-    contacts: Vec<ContactSeries>,
-    stopped: bool,
-    simulated: bool,
-}
-
-fn sagittal(p: Vector3<f64>) -> SagittalPoint {
-    [p.x, p.y]
-}
-
-impl<'p> RecordBuilder<'p> {
-    fn new(plan: &'p RecordPlan, dt: f64) -> Self {
-        RecordBuilder {
-            plan,
-            record: EpisodeRecord {
-                dt,
-                ..EpisodeRecord::default()
-            },
-            grf: VerticalGrf::default(),
-            torques: ProsthesisTorques::default(),
-            forces: vec![Vec::new(); plan.muscles.len()],
-            points: StickPoints::default(),
-            pelvis_tx: Vec::new(),
-            contacts: plan
-                .spheres
-                .iter()
-                .map(|(_, name, side)| ContactSeries {
-                    name: name.clone(),
-                    side: *side,
-                    slip_speed: Vec::new(),
-                    normal_force: Vec::new(),
-                })
-                .collect(),
-            stopped: false,
-            simulated: false,
-        }
-    }
-
-    /// Adds the simulator's current state.
-    fn push(&mut self, sim_plan: &SimPlan, data: &musculo::sim::SimData) {
-        if self.stopped || !data.is_finite() {
-            self.stopped = true;
-            return;
-        }
-        if self.record.time.last().is_some_and(|&t| data.time <= t) {
-            return;
-        }
-        self.simulated = true;
-        let plan = self.plan;
-        self.push_kinematics(data.time, &data.q, data.kinematics.poses(), sim_plan);
-        self.grf.right.push(data.feet[plan.feet[0]].force[1]);
-        self.grf.left.push(data.feet[plan.feet[1]].force[1]);
-        if let Some([k, a]) = plan.actuators {
-            self.torques.knee.push(data.actuators[k].force);
-            self.torques.ankle.push(data.actuators[a].force);
-        }
-        for (forces, &(_, i)) in self.forces.iter_mut().zip(&plan.muscles) {
-            forces.push(data.muscles[i].fibre_force);
-        }
-        for (series, (k, _, _)) in self.contacts.iter_mut().zip(&plan.spheres) {
-            let contact = &data.sphere_contacts[*k];
-            series.normal_force.push(contact.normal_force);
-            series.slip_speed.push(contact.slip_speed);
-        }
-    }
-
-    /// Adds time, joint angles and landmarks of coordinates `q` with body `poses`.
-    fn push_kinematics(&mut self, time: f64, q: &[f64], poses: &[Pose], sim_plan: &SimPlan) {
-        let plan = self.plan;
-        self.record.time.push(time);
-        self.pelvis_tx.push(q[plan.pelvis_tx]);
-        for (s, leg) in [&mut self.record.right, &mut self.record.left]
-            .into_iter()
-            .enumerate()
-        {
-            let [h, k, a] = plan.angles[s];
-            leg.hip_flexion.push(q[h]);
-            leg.knee_angle.push(q[k]);
-            leg.ankle_angle.push(q[a]);
-        }
-        let at = |(body, p): (usize, Vector3<f64>)| sagittal(poses[body].transform_point(&p));
-        let sphere = |i: usize| {
-            let s = &sim_plan.spheres[i];
-            poses[s.body].transform_point(&s.centre_in_body)
-        };
-        self.points
-            .pelvis
-            .push(sagittal(poses[plan.pelvis].translation));
-        self.points.head.push(at(plan.head));
-        for (s, leg) in [&mut self.points.right, &mut self.points.left]
-            .into_iter()
-            .enumerate()
-        {
-            let [hip, knee, ankle] = plan.joints[s];
-            leg.hip.push(at(hip));
-            leg.knee.push(at(knee));
-            leg.ankle.push(at(ankle));
-            leg.heel.push(sagittal(sphere(plan.heel[s])));
-            let toes = &plan.toes[s];
-            let toe = toes.iter().map(|&i| sphere(i)).sum::<Vector3<f64>>() / toes.len() as f64;
-            leg.toe.push(sagittal(toe));
-        }
-    }
-
-    fn finish(self) -> EpisodeRecord {
-        let mut record = self.record;
-        record.points = Some(self.points);
-        record.pelvis_tx = Some(self.pelvis_tx);
-        if self.simulated {
-            record.contacts = Some(self.contacts);
-            record.grf = Some(self.grf);
-            if self.plan.actuators.is_some() {
-                record.prosthesis = Some(self.torques);
-            }
-            record.muscle_forces = self
-                .plan
-                .muscles
-                .iter()
-                .map(|(n, _)| n.clone())
-                .zip(self.forces)
-                .collect();
-        }
-        record
-    }
-}
-
 /// `episodes.csv`.
 fn episodes_csv(episodes: &[EpisodeResult]) -> String {
     let mut s = String::from("episode,seed,start_frame,return,length,status\n");
@@ -880,7 +557,7 @@ fn episodes_csv(episodes: &[EpisodeResult]) -> String {
 /// `summary.md` without its file list.
 fn summary_markdown(
     o: &EvalOutcome,
-    settings: &EvalSettings,
+    settings: &ResolvedEvalSettings,
     spec: &EnvSpec,
     imitation_error: Option<&String>,
     report_error: Option<&str>,
@@ -994,7 +671,7 @@ fn files_section(files: &[PathBuf], dir: &Path) -> String {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
 
     #[test]
@@ -1010,203 +687,5 @@ pub(crate) mod tests {
         assert_eq!(episode_seed(0, 3), episode_seed(0, 3));
         assert_ne!(episode_seed(0, 3), episode_seed(0, 4));
         assert_ne!(episode_seed(0, 3), episode_seed(1, 3));
-    }
-
-    /// The thesis environment with absolute paths (tests run in the crate's folder).
-    pub(crate) fn thesis_spec() -> Arc<EnvSpec> {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let mut config = EnvConfig::thesis();
-        config.model = root.join(&config.model);
-        config.imitation = root.join(&config.imitation);
-        EnvSpec::load(config, None).unwrap()
-    }
-
-    /// The imitation data's landmarks give complete kinematic cycles on both feet, with stride
-    /// durations of a walking gait (about 1 s, thesis data at ≈ 1.3 m/s).
-    #[test]
-    fn imitation_data_has_walking_cycles() {
-        let spec = thesis_spec();
-        let plan = RecordPlan::new(spec.plan()).unwrap();
-        let summary = imitation_cycles(&spec, &plan, 50).unwrap();
-        for leg in [&summary.right, &summary.left] {
-            assert!(leg.n_cycles() >= 5, "{} cycles", leg.n_cycles());
-            assert!(
-                (0.8..1.4).contains(&leg.mean_duration_s),
-                "{}",
-                leg.mean_duration_s
-            );
-        }
-    }
-
-    /// The report path with cycles, wired as eval wires it: the imitation data's own record taken as
-    /// the "model" (kinematic events) gives Table 4.7 RMSEs of exactly 0 against the imitation
-    /// summary, a Table 4.6 with small but non-zero left–right differences, and the cycle figure and
-    /// stick figure.
-    #[test]
-    fn report_of_the_imitation_data_against_itself() {
-        let spec = thesis_spec();
-        let plan = RecordPlan::new(spec.plan()).unwrap();
-        let imitation = imitation_cycles(&spec, &plan, 50).unwrap();
-        let record = imitation_record(&spec, &plan);
-        // Landmarks: the heel of a standing foot is near the ground, the head about 1.6 m up.
-        let p = record.points.as_ref().unwrap();
-        let lowest = p
-            .right
-            .heel
-            .iter()
-            .map(|h| h[1])
-            .fold(f64::INFINITY, f64::min);
-        assert!((-0.05..0.1).contains(&lowest), "{lowest}");
-        assert!((1.4..1.9).contains(&p.head[0][1]), "{:?}", p.head[0]);
-        let out = std::env::temp_dir().join(format!("tfa-eval-report-{}", std::process::id()));
-        let config = ReportConfig {
-            detection: EventDetection::Kinematic(KinematicEvents::default()),
-            ..ReportConfig::default()
-        };
-        let report = write_run_report(
-            "imitation",
-            &[record],
-            Some(&imitation),
-            spec.model().total_mass(),
-            &config,
-            &out,
-        )
-        .unwrap();
-        assert_eq!(report.model_imitation.len(), 6);
-        for row in &report.model_imitation {
-            assert_eq!(row.measures.rmse_deg, 0.0);
-        }
-        // The imitation data is a near-symmetric gait: left and right mean cycles within a few
-        // degrees of each other at every joint, though not identical.
-        for row in &report.left_right {
-            let r = row.measures.rmse_deg;
-            assert!(r > 0.0 && r < 5.0, "{:?}: {r}", row.joint);
-        }
-        for f in [
-            "gait_cycles.png",
-            "stick_figure.png",
-            "symmetry_model_imitation.md",
-        ] {
-            assert!(out.join(f).is_file(), "{f}");
-        }
-        std::fs::remove_dir_all(&out).unwrap();
-    }
-
-    /// The imitation data's gait quality (kinematic events): a walking gait — alternating steps,
-    /// one to two per foot per metre-and-a-half, and a forward speed equal to pelvis_tx's mean slope.
-    #[test]
-    fn imitation_data_walks() {
-        let spec = thesis_spec();
-        let plan = RecordPlan::new(spec.plan()).unwrap();
-        let record = imitation_record(&spec, &plan);
-        let settings = QualitySettings::new(
-            plan.transition_velocity,
-            EventDetection::Kinematic(KinematicEvents::default()),
-        );
-        let q = gait_quality(std::slice::from_ref(&record), &settings).unwrap();
-        assert_eq!(q.alternation, Some(1.0));
-        assert!(q.right.steps.abs_diff(q.left.steps) <= 1 && q.right.steps >= 5);
-        let x = record.pelvis_tx.as_ref().unwrap();
-        let n = record.len();
-        let speed = (x[n - 1] - x[0]) / (record.time[n - 1] - record.time[0]);
-        assert!((q.pelvis_speed_m_s.unwrap() - speed).abs() < 1e-12 && speed > 0.8);
-        for side in Side::BOTH {
-            let stride = q.side(side).stride_length_m.unwrap();
-            assert!((0.9..1.8).contains(&stride), "{side:?}: {stride}");
-            for joint in Joint::ALL {
-                assert_eq!(q.range_ratio(&q, side, joint), Some(1.0));
-            }
-        }
-    }
-
-    /// What the recorder takes from the simulator: the right foot is loaded at the reset state
-    /// (imitation frame 0), the feet carry a body-weight-sized vertical load soon after, the right-leg
-    /// muscles and both prosthesis torques are recorded, and the record of a whole (falling) episode
-    /// validates.
-    #[test]
-    fn simulated_records_hold_forces_and_torques() {
-        let spec = thesis_spec();
-        let plan = RecordPlan::new(spec.plan()).unwrap();
-        let mut env = GaitEnv::new(spec.clone(), 0);
-        let mut builder = RecordBuilder::new(&plan, spec.config().sim.control_dt);
-        let stats = run_episodes(&mut env, &mut gait_env::ZeroPolicy, 1, |env, _, _| {
-            builder.push(env.sim().plan(), env.sim().data());
-            Ok(())
-        })
-        .unwrap();
-        let record = builder.finish();
-        record.validate().unwrap();
-        assert_eq!(record.len(), stats.episodes[0].length + 1);
-        let weight = spec.model().total_mass() * 9.80665;
-        let grf = record.grf.as_ref().unwrap();
-        let load: Vec<f64> = grf
-            .right
-            .iter()
-            .zip(&grf.left)
-            .map(|(r, l)| r + l)
-            .collect();
-        // The unactuated body sinks onto its feet: the load peaks near body weight within 0.4 s.
-        let peak = load[..load.len().min(40)]
-            .iter()
-            .fold(0.0f64, |a, &b| a.max(b));
-        assert!(peak > 0.5 * weight && peak < 3.0 * weight, "{peak} N");
-        assert!(grf.right[0] > 20.0, "{}", grf.right[0]);
-        // Per-sphere contacts: three spheres per foot whose normal forces add up to the foot's
-        // vertical GRF (flat ground: the normal is vertical), slip speeds ≥ 0; pelvis_tx recorded.
-        let contacts = record.contacts.as_ref().unwrap();
-        for (side, foot) in [(Side::Right, &grf.right), (Side::Left, &grf.left)] {
-            let spheres: Vec<_> = contacts.iter().filter(|c| c.side == side).collect();
-            assert_eq!(spheres.len(), 3, "{side:?}");
-            for (i, &f) in foot.iter().enumerate() {
-                let sum: f64 = spheres.iter().map(|c| c.normal_force[i]).sum();
-                assert!(
-                    (sum - f).abs() <= 1e-9 * (1.0 + f.abs()),
-                    "{side:?} {i}: {sum} vs {f}"
-                );
-            }
-            assert!(
-                spheres
-                    .iter()
-                    .all(|c| c.slip_speed.iter().all(|&v| v >= 0.0))
-            );
-        }
-        assert_eq!(record.pelvis_tx.as_ref().map(Vec::len), Some(record.len()));
-        assert_eq!(plan.transition_velocity, 0.1); // the thesis model's v_trans
-        let quality = evaluate_quality(
-            std::slice::from_ref(&record),
-            &imitation_record(&spec, &plan),
-            &QualitySettings::new(plan.transition_velocity, EventDetection::default()),
-        )
-        .unwrap();
-        assert!(quality.model.contacts_recorded && quality.model.right.slip.is_some());
-        let reference = quality.reference.as_ref().unwrap();
-        assert!(reference.contacts_recorded);
-        let rows = gait_analysis::quality_rows(&quality.model, Some(reference));
-        // 175-FIX played on the model: its right foot slides in its own stance (issue 13).
-        let slip = |side| {
-            rows.iter()
-                .find(|r| r.measure == gait_analysis::QualityMeasure::SlipMedian && r.side == side)
-                .and_then(|r| r.reference)
-                .unwrap()
-        };
-        assert!(slip(Some(Side::Right)) > 0.3, "{}", slip(Some(Side::Right)));
-        assert!(slip(Some(Side::Left)) < 0.1, "{}", slip(Some(Side::Left)));
-        assert!(record.prosthesis.is_some());
-        let names: Vec<&str> = record
-            .muscle_forces
-            .iter()
-            .map(|(n, _)| n.as_str())
-            .collect();
-        assert!(
-            names.len() >= 5 && names.iter().all(|n| n.ends_with("_r")),
-            "{names:?}"
-        );
-        assert!(
-            record
-                .muscle_forces
-                .iter()
-                // (round-off of a slack muscle's zero force may be −1e-15 N)
-                .all(|(_, f)| f.iter().all(|&x| x >= -1e-9))
-        );
     }
 }

@@ -40,17 +40,8 @@ pub enum EnvKind {
     Pendulum,
 }
 
-/// Observation layout of the gait environment.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum ObsLayout {
-    /// All 91 values.
-    Complete,
-    /// The first 46 values.
-    Reduced,
-    /// The 46 reduced values plus 45 predicted muscle values.
-    Augmented,
-}
+/// Observation layout of the gait environment (gait-env's; `complete`, `reduced`, `augmented`).
+pub use gait_env::ObsLayout;
 
 /// How the policy starts (`--init`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -125,8 +116,7 @@ impl TrainConfig {
     pub fn load(path: &Path) -> anyhow::Result<Self> {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let config: TrainConfig =
-            toml::from_str(&text).map_err(|e| crate::io::toml_error(path, &text, &e))?;
+        let config: TrainConfig = formats::toml::parse(&text, path)?;
         if config.env_config.is_some() && config.environment.is_some() {
             bail!(
                 "{}: both env_config and [environment]: give one (a file, or every field inline)",
@@ -153,7 +143,7 @@ impl TrainConfig {
                 gait_env::EnvConfig::thesis()
             }
         };
-        env.obs = crate::policy::env_obs(self.obs);
+        env.obs = self.obs;
         env
     }
 }
@@ -168,7 +158,7 @@ pub struct TrainArgs {
     #[arg(long, value_enum)]
     pub env: Option<EnvKind>,
     /// Gait observation layout: complete (91), reduced (46) or augmented (46 + 45 predicted).
-    #[arg(long, value_enum)]
+    #[arg(long)]
     pub obs: Option<ObsLayout>,
     /// Muscle-predictor file for --obs augmented (from `tfa predict-muscles train`).
     #[arg(long)]
@@ -336,7 +326,7 @@ pub fn resolve_environment(
         }
         (None, None) => (gait_env::EnvConfig::thesis(), None),
     };
-    env.obs = crate::policy::env_obs(config.obs);
+    env.obs = config.obs;
     config.environment_inputs = Some(EnvInputs {
         source,
         checksums: Default::default(),
@@ -418,10 +408,10 @@ impl EnvKind {
 /// `n` environments of the configuration's kind.
 fn build_env(config: &TrainConfig, n: usize) -> anyhow::Result<Box<dyn VecEnvironment>> {
     Ok(match config.env {
-        EnvKind::Gait => Box::new(GaitAdapter::new(
+        EnvKind::Gait => Box::new(gait_vec_env(
             config.environment.clone().unwrap_or_else(|| {
                 let mut env = gait_env::EnvConfig::thesis();
-                env.obs = crate::policy::env_obs(config.obs);
+                env.obs = config.obs;
                 env
             }),
             config.predictor.as_deref(),
@@ -432,111 +422,18 @@ fn build_env(config: &TrainConfig, n: usize) -> anyhow::Result<Box<dyn VecEnviro
     })
 }
 
-/// `gait_env::VecEnv` seen through `ppo::VecEnvironment` (f32 ↔ f64, status mapping), for the
-/// run's resolved environment configuration. Its snapshot (every environment's simulator and episode state, JSON) is
-/// stored in the checkpoint, so `--resume` continues exactly.
-struct GaitAdapter {
-    inner: gait_env::VecEnv,
-    space: ppo::ActionSpace,
-    actions: Vec<f32>,
-}
-
-impl GaitAdapter {
-    fn new(
-        env_config: gait_env::EnvConfig,
-        predictor: Option<&Path>,
-        num_envs: usize,
-    ) -> anyhow::Result<Self> {
-        // Read only for `augmented` (the thesis config names one for every layout); without a
-        // predictor file, `augmented` fails in `EnvSpec::load` with how to make one.
-        let augmented = env_config.obs == gait_env::ObsLayout::Augmented;
-        let predictor = match predictor.filter(|_| augmented) {
-            Some(path) => Some(
-                muscle_predictor::Predictor::load_for_env(path)
-                    .with_context(|| format!("loading the muscle predictor {}", path.display()))?,
-            ),
-            None => None,
-        };
-        let spec = gait_env::EnvSpec::load(env_config, predictor)
-            .context("loading the gait environment")?;
-        let space = ppo::ActionSpace::new(spec.control_ranges()).context("gait control ranges")?;
-        let inner = gait_env::VecEnv::new(spec, num_envs, None)
-            .context("starting the gait environments")?;
-        Ok(Self {
-            inner,
-            space,
-            actions: Vec::new(),
-        })
-    }
-}
-
-impl VecEnvironment for GaitAdapter {
-    fn name(&self) -> &str {
-        "gait"
-    }
-
-    fn num_envs(&self) -> usize {
-        self.inner.num_envs()
-    }
-
-    fn obs_dim(&self) -> usize {
-        self.inner.obs_len()
-    }
-
-    fn action_space(&self) -> &ppo::ActionSpace {
-        &self.space
-    }
-
-    fn reset(&mut self, seed: u64, obs: &mut [f64]) -> Result<(), ppo::EnvError> {
-        let first = self
-            .inner
-            .reset(seed)
-            .map_err(|e| ppo::EnvError(e.to_string()))?;
-        obs.iter_mut().zip(first).for_each(|(o, &x)| *o = x as f64);
-        Ok(())
-    }
-
-    fn step(&mut self, actions: &[f64], out: &mut ppo::StepBatch) -> Result<(), ppo::EnvError> {
-        self.actions.clear();
-        self.actions.extend(actions.iter().map(|&a| a as f32));
-        let d = self.inner.obs_len();
-        let step = self
-            .inner
-            .step(&self.actions)
-            .map_err(|e| ppo::EnvError(e.to_string()))?;
-        out.obs
-            .iter_mut()
-            .zip(step.observations)
-            .for_each(|(o, &x)| *o = x as f64);
-        for (i, status) in step.statuses.iter().enumerate() {
-            out.reward[i] = step.rewards[i] as f64;
-            out.status[i] = match status {
-                gait_env::EpisodeStatus::Running => ppo::EpisodeStatus::Running,
-                gait_env::EpisodeStatus::Terminated(_) => ppo::EpisodeStatus::Terminated,
-                gait_env::EpisodeStatus::Truncated => ppo::EpisodeStatus::Truncated,
-            };
-            if let Some(last) = step.final_observation(i) {
-                out.final_obs[i * d..(i + 1) * d]
-                    .iter_mut()
-                    .zip(last)
-                    .for_each(|(o, &x)| *o = x as f64);
-            }
-        }
-        Ok(())
-    }
-
-    fn snapshot(&self) -> Option<Vec<u8>> {
-        serde_json::to_vec(&self.inner.snapshot()).ok()
-    }
-
-    fn restore(&mut self, state: &[u8]) -> Result<(), ppo::EnvError> {
-        let snapshots: Vec<gait_env::EnvSnapshot> = serde_json::from_slice(state).map_err(|e| {
-            ppo::EnvError(format!("gait environment snapshot in the checkpoint: {e}"))
-        })?;
-        self.inner
-            .restore(&snapshots)
-            .map_err(|e| ppo::EnvError(e.to_string()))
-    }
+/// `num_envs` gait environments of `env_config` (gait-env's [`gait_env::ppo_env::PpoVecEnv`]); the
+/// predictor file is read only for `augmented` (the thesis config names one for every layout).
+fn gait_vec_env(
+    env_config: gait_env::EnvConfig,
+    predictor: Option<&Path>,
+    num_envs: usize,
+) -> anyhow::Result<gait_env::ppo_env::PpoVecEnv> {
+    // Without a predictor file, `augmented` fails in `EnvSpec::load` with how to make one.
+    let augmented = env_config.obs == gait_env::ObsLayout::Augmented;
+    let spec = crate::io::env_spec(env_config, predictor.filter(|_| augmented))
+        .context("loading the gait environment")?;
+    gait_env::ppo_env::PpoVecEnv::new(spec, num_envs).context("starting the gait environments")
 }
 
 /// Trains on `env` in `dir` (fresh, or resumed from `dir/checkpoint.bin`) with a progress bar.
@@ -697,7 +594,7 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
 }
 
 /// `--init static-opt`: behaviour-clones the fresh policy on the static-optimization dataset
-/// (`commands::static_opt::warm_start_dataset`), writes iteration 0 to `dir` and a
+/// (`gait_env::warm_start::warm_start_dataset`), writes iteration 0 to `dir` and a
 /// `warm_start.toml` report; PPO then resumes from there.
 fn warm_start(
     config: &TrainConfig,
@@ -711,7 +608,8 @@ fn warm_start(
         .environment
         .clone()
         .context("the run's environment is resolved before the warm start")?;
-    let data = super::static_opt::warm_start_dataset(env_config)?;
+    let spec = gait_env::EnvSpec::load(env_config, None).context("loading the gait environment")?;
+    let data = gait_env::warm_start::warm_start_dataset(&spec)?;
     let bc = ppo::behaviour_cloning::BcConfig {
         seed: config.ppo.seed,
         ..Default::default()
