@@ -36,6 +36,8 @@ enum Command {
     Record(commands::record::RecordArgs),
     /// Export a trained run's policy (networks, normaliser, observation layout, action mapping) as JSON.
     ExportPolicy(commands::export_policy::ExportPolicyArgs),
+    /// Two rollouts of one policy side by side (tfa against OpenSim): lengths, returns, joint RMS, gait quality.
+    CompareRollouts(commands::compare_rollouts::CompareRolloutsArgs),
     /// Train a PPO policy (defaults: the thesis configuration, configs/thesis.toml).
     Train(commands::train::TrainArgs),
     /// Forward-simulate a model from a motion frame under a controls CSV.
@@ -68,6 +70,7 @@ fn main() {
         Command::EnvCheck(args) => commands::env_check::run(args),
         Command::Record(args) => commands::record::run(args),
         Command::ExportPolicy(args) => commands::export_policy::run(args),
+        Command::CompareRollouts(args) => commands::compare_rollouts::run(args),
         Command::Train(args) => commands::train::run(args),
         Command::Sim(args) => commands::sim::run(args),
         Command::Bench(args) => commands::bench::run(args),

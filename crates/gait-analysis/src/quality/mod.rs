@@ -28,14 +28,16 @@
 //! which a simulation records; for a reference motion it needs a kinematic playback on the model
 //! (penetration and Hertz force per sphere without dynamics) that fills the same field, after which
 //! [`gait_quality`] reports it unchanged. [`table`] lays the measures out as model / reference / ratio
-//! rows.
+//! rows. [`compare`] puts two rollouts of one policy side by side.
 
+pub mod compare;
 pub mod ranges;
 pub mod slip;
 pub mod steps;
 pub mod table;
 pub mod travel;
 
+pub use compare::{ComparisonRow, compare_quality, relative_difference, rms_difference};
 pub use ranges::{percentile, percentile_span};
 pub use slip::{ContactSeries, SlipSummary, loaded_slip, slip_summary};
 pub use steps::{StepStats, loaded_time};

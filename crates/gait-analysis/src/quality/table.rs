@@ -92,12 +92,12 @@ impl QualityMeasure {
     }
 
     /// Whether model / reference is meaningful (not for counts over different durations).
-    fn has_ratio(self) -> bool {
+    pub fn has_ratio(self) -> bool {
         !matches!(self, QualityMeasure::Steps | QualityMeasure::Duration)
     }
 
     /// The measure's value in `q` for `side` (`None`: both feet / whole body).
-    fn value(self, q: &GaitQuality, side: Option<Side>) -> Option<f64> {
+    pub fn value(self, q: &GaitQuality, side: Option<Side>) -> Option<f64> {
         let of_side =
             |f: &dyn Fn(&super::SideQuality) -> Option<f64>| side.and_then(|s| f(q.side(s)));
         match self {
@@ -129,7 +129,7 @@ impl QualityMeasure {
 }
 
 /// The rows in table order: `(measure, side)`, `None` = both feet / whole body.
-const LAYOUT: [(QualityMeasure, Option<Side>); 22] = {
+pub const LAYOUT: [(QualityMeasure, Option<Side>); 22] = {
     use QualityMeasure::*;
     const R: Option<Side> = Some(Side::Right);
     const L: Option<Side> = Some(Side::Left);

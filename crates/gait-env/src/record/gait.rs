@@ -12,6 +12,7 @@ use gait_analysis::{
     ProsthesisTorques, SagittalPoint, Side, StickPoints, VerticalGrf, imitation_summary,
 };
 use musculo::kinematics::Pose;
+use musculo::motion::Motion;
 use musculo::motion::playback::ContactPlayback;
 use musculo::sim::SimPlan;
 use nalgebra::Vector3;
@@ -20,22 +21,26 @@ use crate::env::EnvSpec;
 use crate::error::EnvError;
 
 /// The imitation data as a record: joint angles, `pelvis_tx` and, from the model's kinematics at every
-/// frame, the landmarks (no forces). Its `contacts` stay `None`: the kinematic playback of
-/// `tfa reference` (penetration and Hertz force per sphere without dynamics) is what will fill them,
-/// and the gait-quality table then reports the reference's slip with no other change.
+/// frame, the landmarks and the contact series of the kinematic playback ([`motion_record`]).
 pub fn imitation_record(spec: &EnvSpec, plan: &RecordPlan) -> EpisodeRecord {
-    let imitation = spec.imitation();
-    let motion = imitation.motion();
+    motion_record(spec, plan, spec.imitation().motion())
+}
+
+/// Any motion of the spec's model as a record, kinematically: joint angles, `pelvis_tx`, landmarks
+/// from the model's kinematics at every frame, and per contact sphere the kinematic playback of
+/// `tfa reference` (penetration, the Hertz force it holds, the foot's slip), so the gait-quality
+/// measures — events from the kinematics — apply to a motion whatever simulated it (a `tfa record`
+/// episode, an OpenSim rollout, the imitation data). No GRF, torques or muscle forces.
+pub fn motion_record(spec: &EnvSpec, plan: &RecordPlan, motion: &Motion) -> EpisodeRecord {
     let kinematics = &spec.plan().kinematics;
     let mut poses = vec![Pose::IDENTITY; spec.model().bodies.len()];
     let mut builder = RecordBuilder::new(plan, spec.config().sim.control_dt);
-    for f in 0..imitation.n_frames() {
-        let q = imitation.coordinates(f);
+    for f in 0..motion.n_frames() {
+        let q = motion.frame(f);
         kinematics.body_poses(q, &mut poses);
         builder.push_kinematics(motion.time[f], q, &poses, spec.plan());
     }
     let mut record = builder.finish();
-    // The reference's foot slip comes from playing it kinematically on the model (`tfa reference`).
     let series = musculo::motion::playback::play_contacts(spec.model(), motion)
         .map_err(|e| EnvError::Invalid(e.to_string()))
         .and_then(|playback| contact_series(&playback));

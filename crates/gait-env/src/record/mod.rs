@@ -19,10 +19,12 @@ use serde_json::{Map, Value, json};
 
 use crate::env::{GaitEnv, StepOutcome};
 use crate::error::EnvError;
-pub use gait::{RecordBuilder, RecordPlan, contact_series, imitation_cycles, imitation_record};
+pub use gait::{
+    RecordBuilder, RecordPlan, contact_series, imitation_cycles, imitation_record, motion_record,
+};
 pub use mcap_file::{McapRecorder, RecordingCounts, SCENE_TOPIC, STATE_TOPIC};
 pub use scene::{Scene, SceneFrame, scene_update};
-pub use steps_csv::StepsCsv;
+pub use steps_csv::{RecordedEpisode, StepsCsv, read_steps_csv};
 
 /// Collects coordinates (and speeds) per recorded instant and writes an OpenSim `.mot` file that
 /// the OpenSim GUI loads onto the model (`inDegrees=no`, time + every coordinate + `<coordinate>_speed`).

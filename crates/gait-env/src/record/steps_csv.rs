@@ -169,3 +169,170 @@ impl StepsCsv {
         &self.text
     }
 }
+
+/// One episode read back from a per-step CSV ([`read_steps_csv`]): its rows' instants, in file order
+/// (the reset row first).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedEpisode {
+    /// The `episode` column.
+    pub episode: usize,
+    /// Simulated time since reset at each row (s).
+    pub time: Vec<f64>,
+    /// The `status` column of each row (`reset`, `running`, `truncated`, `terminated:…`).
+    pub status: Vec<String>,
+    /// The step's total reward; `None` on the reset row.
+    pub reward: Vec<Option<f64>>,
+    /// The model's coordinates at each row (model order; rad, m).
+    pub coordinates: Vec<Vec<f64>>,
+}
+
+impl RecordedEpisode {
+    /// Steps taken (rows after the reset row).
+    pub fn steps(&self) -> usize {
+        self.time.len().saturating_sub(1)
+    }
+
+    /// The undiscounted return: the sum of the rows' rewards.
+    pub fn total_reward(&self) -> f64 {
+        self.reward.iter().flatten().sum()
+    }
+
+    /// The status of the last row.
+    pub fn final_status(&self) -> &str {
+        self.status.last().map_or("", String::as_str)
+    }
+
+    /// The rows as a motion of `coordinate_names` (model order): times and coordinates, no speeds.
+    pub fn motion(&self, coordinate_names: &[String]) -> musculo::motion::Motion {
+        musculo::motion::Motion {
+            time: self.time.clone(),
+            coordinates: coordinate_names.to_vec(),
+            values: self.coordinates.concat(),
+            speeds: None,
+            defaulted: Vec::new(),
+            ignored_columns: Vec::new(),
+        }
+    }
+}
+
+/// Reads the episodes of a per-step CSV (this module's columns, as `tfa record --csv` and
+/// `tools/opensim_rollout.py run` write them) for `model`: every model coordinate must have its
+/// column. Columns the reader does not use (controls, muscle states, observation) may differ
+/// between writers. Errors name the file, the line and the column.
+pub fn read_steps_csv(
+    path: &std::path::Path,
+    model: &musculo::Model,
+) -> Result<Vec<RecordedEpisode>, crate::EnvError> {
+    let fail = |line: Option<usize>, problem: String| crate::EnvError::Config {
+        file: path.to_path_buf(),
+        line,
+        problem,
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| fail(None, format!("cannot read the per-step CSV: {e}")))?;
+    let table = formats::csv::parse(&text)
+        .map_err(|e| fail(e.line, e.message))?
+        .ok_or_else(|| {
+            fail(
+                None,
+                "empty file (expected a `tfa record --csv` header)".into(),
+            )
+        })?;
+    let column = |name: &str| {
+        table.header.iter().position(|h| h == name).ok_or_else(|| {
+            fail(
+                Some(table.header_line),
+                format!("no column `{name}` (expected the columns of `tfa record --csv`)"),
+            )
+        })
+    };
+    let episode_col = column("episode")?;
+    let time_col = column("time")?;
+    let status_col = column("status")?;
+    let reward_col = column("reward")?;
+    let coordinate_cols = model
+        .coordinates
+        .iter()
+        .map(|c| column(&c.name))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut episodes: Vec<RecordedEpisode> = Vec::new();
+    for row in &table.rows {
+        if row.cells.len() != table.header.len() {
+            return Err(fail(
+                Some(row.line),
+                format!(
+                    "{} cells (expected {}, one per header column)",
+                    row.cells.len(),
+                    table.header.len()
+                ),
+            ));
+        }
+        let number = |col: usize| {
+            let cell = &row.cells[col];
+            cell.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    fail(
+                        Some(row.line),
+                        format!(
+                            "column `{}`: `{cell}` (expected a finite number)",
+                            table.header[col]
+                        ),
+                    )
+                })
+        };
+        let episode_cell = &row.cells[episode_col];
+        let episode: usize = episode_cell.parse().map_err(|_| {
+            fail(
+                Some(row.line),
+                format!("column `episode`: `{episode_cell}` (expected an episode number 0, 1, …)"),
+            )
+        })?;
+        let status = row.cells[status_col].clone();
+        let reward = if row.cells[reward_col].is_empty() {
+            None
+        } else {
+            Some(number(reward_col)?)
+        };
+        let time = number(time_col)?;
+        let q = coordinate_cols
+            .iter()
+            .map(|&c| number(c))
+            .collect::<Result<Vec<_>, _>>()?;
+        let starts = status == "reset" || episodes.last().is_none_or(|e| e.episode != episode);
+        if starts {
+            if status != "reset" {
+                return Err(fail(
+                    Some(row.line),
+                    format!("episode {episode} starts with status `{status}` (expected `reset`)"),
+                ));
+            }
+            episodes.push(RecordedEpisode {
+                episode,
+                time: Vec::new(),
+                status: Vec::new(),
+                reward: Vec::new(),
+                coordinates: Vec::new(),
+            });
+        }
+        let current = episodes.last_mut().expect("an episode was started above");
+        if current.time.last().is_some_and(|&t| time <= t) {
+            return Err(fail(
+                Some(row.line),
+                format!("time {time} s does not increase (expected one row per step)"),
+            ));
+        }
+        current.time.push(time);
+        current.status.push(status);
+        current.reward.push(reward);
+        current.coordinates.push(q);
+    }
+    if episodes.is_empty() {
+        return Err(fail(
+            None,
+            "no rows after the header (expected at least one episode)".into(),
+        ));
+    }
+    Ok(episodes)
+}
