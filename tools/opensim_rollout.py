@@ -24,8 +24,8 @@ controls at their defaults.
 controls tfa applied at the next step (the independent-reader check of the export), and this
 script's reward terms, recomputed from each recorded state, must equal tfa's.
 
-Only the thesis model and the ``complete`` / ``reduced`` observations are supported (an
-``augmented`` policy needs tfa's muscle predictor, which is not exported).
+Only the thesis model is supported; an ``augmented`` policy's observation is the 46 reduced values
+followed by the exported muscle predictor's outputs for them (the export's ``predictor`` section).
 """
 
 from __future__ import annotations
@@ -56,6 +56,8 @@ FORMAT_VERSION = 1
 INTEGRATOR_ACCURACY = 5e-5
 """osim-rl ``OsimModel(integrator_accuracy=5e-5)``, the thesis environment's setting."""
 
+N_REDUCED = 46
+"""Entries of the reduced observation (thesis Table A.1 1-46), the muscle predictor's inputs."""
 TIE_GAP = 1e-5
 """Logit gap below which argmax may differ from tfa's (tfa's tanh is within 1e-6 of tanh)."""
 
@@ -117,11 +119,25 @@ class Policy:
             self.env = tomllib.loads(doc["environment"]["config_toml"])
         except (KeyError, TypeError, ValueError) as err:
             raise FixtureError(f"{path}: malformed export ({type(err).__name__}: {err})") from None
+        # An augmented policy reads the 46 reduced values followed by the muscle predictor's 45
+        # outputs for them; the export carries the predictor as tfa serves it (docs/policy_export.md).
+        self.predictor = None
         if self.layout == "augmented":
-            raise FixtureError(
-                f"{path}: augmented observation: the muscle predictor is not exported, only "
-                "complete and reduced policies can run in OpenSim"
-            )
+            pred = doc.get("predictor")
+            if not isinstance(pred, dict):
+                raise FixtureError(f"{path}: augmented observation without a `predictor` section "
+                                   "(re-export with this tfa)")
+            try:
+                self.predictor_inputs = [str(n) for n in pred["input_names"]]
+                self.predictor = []
+                for i, layer in enumerate(pred["layers"]):
+                    act = layer["activation"]
+                    if act not in ("none", "tanh", "relu"):
+                        raise FixtureError(f"{path}: predictor.layers[{i}]: unknown activation {act!r}")
+                    self.predictor.append((np.array(layer["weight"], dtype=np.float32),
+                                           np.array(layer["bias"], dtype=np.float32), act))
+            except (KeyError, TypeError, ValueError) as err:
+                raise FixtureError(f"{path}: malformed predictor ({type(err).__name__}: {err})") from None
         # With the gait-phase input (gait_env::phase) the layout is followed by sin and cos of the
         # reference's phase at the state's frame; the export carries φ per frame.
         self.gait_phase = None
@@ -134,6 +150,15 @@ class Policy:
             self.gait_phase = [float(v) for v in phase]
             names = names[:-2]
         expected = obsmod.observation_names()[: len(names)]
+        if self.predictor is not None:
+            reduced = obsmod.observation_names()[:N_REDUCED]
+            if self.predictor_inputs != reduced or names[:N_REDUCED] != reduced:
+                raise FixtureError(f"{path}: the predictor's inputs are not the reduced observation")
+            outputs = self.predictor[-1][1].shape[0]
+            if len(names) != N_REDUCED + outputs:
+                raise FixtureError(f"{path}: {len(names)} observation entries, expected "
+                                   f"{N_REDUCED} reduced + {outputs} predicted")
+            expected = names
         if names != expected:
             raise FixtureError(f"{path}: observation entries differ from Table A.1 ({self.layout})")
 
@@ -143,6 +168,17 @@ class Policy:
             return []
         angle = 2.0 * math.pi * self.gait_phase[min(frame, len(self.gait_phase) - 1)]
         return [float(np.float32(math.sin(angle))), float(np.float32(math.cos(angle)))]
+
+    def predict_muscles(self, reduced: list[float]) -> list[float]:
+        """The muscle predictor on the 46 reduced values: f32 layers, tanh (tfa: ``fast_tanh``)."""
+        x = np.asarray(reduced, dtype=np.float32)
+        for w, b, act in self.predictor:
+            x = (w @ x + b).astype(np.float32)
+            if act == "tanh":
+                x = np.tanh(x)
+            elif act == "relu":
+                x = np.maximum(x, np.float32(0.0))
+        return [float(v) for v in x]
 
     def logits(self, obs: np.ndarray) -> np.ndarray:
         """Policy outputs for one raw observation."""
@@ -292,8 +328,11 @@ class Episode:
         """The policy's observation of the current state."""
         n_layout = len(self.policy.names) - (2 if self.policy.gait_phase is not None else 0)
         frame = self.start + self.steps
-        return (obsmod.observe(self.osim, self.sim, self.state)[:n_layout]
-                + self.policy.phase_values(frame))  # fmt: skip
+        values = obsmod.observe(self.osim, self.sim, self.state)
+        if self.policy.predictor is not None:
+            reduced = [float(np.float32(v)) for v in values[:N_REDUCED]]
+            values = reduced + self.policy.predict_muscles(reduced)
+        return values[:n_layout] + self.policy.phase_values(frame)
 
     def step(self, controls) -> tuple[str, dict | None]:
         """One 10-ms step with ``controls`` held; returns (status, reward terms or None)."""

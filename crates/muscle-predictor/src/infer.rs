@@ -147,6 +147,21 @@ impl ScratchBuffer {
     }
 }
 
+/// One dense layer of the served network ([`FoldedMlp::served_layers`]): y = act(W·x + b).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ServedLayer {
+    /// Inputs of the layer.
+    pub inputs: usize,
+    /// Outputs of the layer.
+    pub outputs: usize,
+    /// W, row-major `outputs × inputs` (bfloat16-exact f32 values).
+    pub weight: Vec<f32>,
+    /// b.
+    pub bias: Vec<f32>,
+    /// `none`, `relu` or `tanh` (tfa evaluates tanh with `nn::fast_tanh`, within 1e-6 of tanh).
+    pub activation: &'static str,
+}
+
 /// The folded network.
 ///
 /// Every weight is stored in bfloat16, with inputs, activations and sums in f32. Why: one
@@ -242,6 +257,27 @@ impl FoldedMlp {
             max_width,
             isa: detect_isa(),
         })
+    }
+
+    /// The layers as served, for readers outside tfa (`tfa export-policy`): each folded dense
+    /// layer's weights exactly as the forward pass uses them (bfloat16 values widened to f32,
+    /// row-major `outputs × inputs`), its f32 bias and its activation. The input standardisation is
+    /// folded into the first layer, so the layers take the raw inputs.
+    pub fn served_layers(&self) -> Vec<ServedLayer> {
+        self.layers
+            .iter()
+            .map(|d| ServedLayer {
+                inputs: d.inputs,
+                outputs: d.outputs,
+                weight: d.weight.clone(),
+                bias: d.bias.clone(),
+                activation: match d.act {
+                    Act::None => "none",
+                    Act::Relu => "relu",
+                    Act::Tanh => "tanh",
+                },
+            })
+            .collect()
     }
 
     /// Length of each of the two scratch buffers [`FoldedMlp::forward`] needs.

@@ -131,6 +131,11 @@ impl Predictor {
         &self.output_names
     }
 
+    /// The served network's layers, input standardisation folded in ([`FoldedMlp::served_layers`]).
+    pub fn served_layers(&self) -> Vec<crate::infer::ServedLayer> {
+        self.folded.served_layers()
+    }
+
     /// Predicts one sample: `input` (raw, unstandardised) → `out`. Panics if the lengths differ from
     /// the network's (a programming error; gait-env checks the shapes when it is built).
     pub fn predict_one(&self, input: &[f32], out: &mut [f32]) {

@@ -384,3 +384,130 @@ fn phase_policy_exports_the_phase_of_every_frame() {
     }
     assert!(rows > 5, "{rows} rows");
 }
+
+/// An augmented policy's export carries the served muscle predictor: its layers, applied by this
+/// independent reader (f32, `nn::fast_tanh` as documented) to the 46 reduced values tfa recorded,
+/// give the 45 predicted values tfa put in the observation, and its file checksum is the
+/// predictor's.
+#[test]
+fn augmented_export_carries_the_predictor_as_served() {
+    let dir = scratch("augmented");
+    let run = dir.join("run");
+    let r = run.to_str().unwrap();
+    ok(&[
+        "train",
+        "--obs",
+        "augmented",
+        "--workers",
+        "2",
+        "--steps",
+        "32",
+        "--minibatch",
+        "32",
+        "--hidden",
+        "16",
+        "--iterations",
+        "1",
+        "--out",
+        r,
+    ]);
+    let json = dir.join("policy.json");
+    ok(&["export-policy", "--run", r, "--out", json.to_str().unwrap()]);
+    let csv = dir.join("ep.csv");
+    ok(&[
+        "record",
+        "--policy",
+        r,
+        "--deterministic",
+        "--out",
+        dir.join("ep.mcap").to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(doc["observation"]["layout"], "augmented");
+    let predictor = &doc["predictor"];
+    let file = repo().join(predictor["file"]["path"].as_str().unwrap());
+    assert_eq!(predictor["file"]["sha256"].as_str().unwrap(), sha256(&file));
+    let entries: Vec<String> = doc["observation"]["entries"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["name"].as_str().unwrap().to_string())
+        .collect();
+    let inputs: Vec<&str> = predictor["input_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(inputs.len(), 46);
+    assert_eq!(
+        inputs,
+        entries[..46].iter().map(String::as_str).collect::<Vec<_>>()
+    );
+    let layers: Vec<(Vec<Vec<f32>>, Vec<f32>, String)> = predictor["layers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| {
+            let f = |v: &Value| v.as_f64().unwrap() as f32;
+            (
+                l["weight"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|row| row.as_array().unwrap().iter().map(f).collect())
+                    .collect(),
+                l["bias"].as_array().unwrap().iter().map(f).collect(),
+                l["activation"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    let forward = |x: &[f32]| -> Vec<f32> {
+        let mut x = x.to_vec();
+        for (w, b, act) in &layers {
+            x = w
+                .iter()
+                .zip(b)
+                .map(|(row, b)| {
+                    let y = b + row.iter().zip(&x).map(|(w, x)| w * x).sum::<f32>();
+                    match act.as_str() {
+                        "tanh" => nn::fast_tanh(y),
+                        "relu" => y.max(0.0),
+                        _ => y,
+                    }
+                })
+                .collect();
+        }
+        x
+    };
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let cols: Vec<usize> = entries
+        .iter()
+        .map(|n| {
+            header
+                .iter()
+                .position(|h| *h == format!("obs_{n}"))
+                .unwrap()
+        })
+        .collect();
+    let mut checked = 0;
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        let obs: Vec<f32> = cols.iter().map(|&c| cells[c].parse().unwrap()).collect();
+        let predicted = forward(&obs[..46]);
+        for (k, (ours, tfa)) in predicted.iter().zip(&obs[46..91]).enumerate() {
+            assert!(
+                (ours - tfa).abs() <= 1e-5 * (1.0 + tfa.abs()),
+                "{}: reader {ours}, tfa {tfa}",
+                entries[46 + k]
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked > 10, "{checked} rows");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

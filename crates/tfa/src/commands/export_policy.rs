@@ -91,6 +91,56 @@ struct PolicyFile<'a> {
     observation: ObservationInfo,
     action: ActionInfo,
     agent: &'a ExportedAgent,
+    /// The muscle predictor of an augmented observation, as served.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    predictor: Option<PredictorExport>,
+}
+
+/// The served muscle predictor (`muscle_predictor::Predictor::served_layers`): the augmented
+/// observation is the 46 reduced values followed by `layers` applied to them.
+#[derive(Debug, Serialize)]
+struct PredictorExport {
+    file: FileRef,
+    /// The observation entries it reads (the reduced layout, in order).
+    input_names: Vec<String>,
+    /// What it predicts (fibre force / F₀, length / l₀ᴹ, velocity / (v_max·l₀ᴹ) per muscle).
+    output_names: Vec<String>,
+    /// y = act(W·x + b) per layer, from the raw reduced values (standardisation folded in);
+    /// f32 arithmetic; tfa's tanh is `nn::fast_tanh` (within 1e-6 of tanh).
+    layers: Vec<PredictorLayer>,
+}
+
+#[derive(Debug, Serialize)]
+struct PredictorLayer {
+    inputs: usize,
+    outputs: usize,
+    /// Rows of W (`outputs` rows of `inputs` values; bfloat16-exact f32).
+    weight: Vec<Vec<f32>>,
+    bias: Vec<f32>,
+    /// `none`, `relu` or `tanh`.
+    activation: &'static str,
+}
+
+/// The predictor of `path` as served, for the export.
+fn predictor_export(path: &Path) -> anyhow::Result<PredictorExport> {
+    let predictor = muscle_predictor::Predictor::load(path)
+        .with_context(|| format!("loading the muscle predictor {}", path.display()))?;
+    Ok(PredictorExport {
+        file: file_ref(path)?,
+        input_names: predictor.input_names().to_vec(),
+        output_names: predictor.output_names().to_vec(),
+        layers: predictor
+            .served_layers()
+            .into_iter()
+            .map(|l| PredictorLayer {
+                inputs: l.inputs,
+                outputs: l.outputs,
+                weight: l.weight.chunks(l.inputs).map(<[f32]>::to_vec).collect(),
+                bias: l.bias,
+                activation: l.activation,
+            })
+            .collect(),
+    })
 }
 
 #[derive(Debug, Serialize)]
@@ -261,6 +311,10 @@ pub fn run(args: ExportPolicyArgs) -> anyhow::Result<()> {
             actuators,
         },
         agent: &agent,
+        predictor: match (config.obs, run.config.predictor.as_deref()) {
+            (gait_env::ObsLayout::Augmented, Some(path)) => Some(predictor_export(path)?),
+            _ => None,
+        },
     };
     let json = serde_json::to_string(&file).context("serialising the export")?;
     if let Some(folder) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
