@@ -1,5 +1,6 @@
-//! Loading: both files read and parsed, error contexts (file, line, field) for each, and the
-//! entry point [`load`] that runs the per-part loaders of [`crate::model::parts`].
+//! Loading: both files read and parsed (the URDF through [`super::urdf_read`]), the TOML's error
+//! context (file, line, field), and the entry point [`load`] that runs the per-part loaders of
+//! [`super::parts`].
 
 use super::*;
 
@@ -159,83 +160,6 @@ pub(super) fn read(path: &Path) -> Result<String, ModelError> {
     })
 }
 
-/// URDF context: errors name the file, element and line.
-pub(super) struct UrdfCx {
-    pub(super) path: PathBuf,
-}
-
-impl UrdfCx {
-    pub(super) fn err(&self, el: &Element, message: impl Into<String>) -> ModelError {
-        ModelError::Element {
-            path: self.path.clone(),
-            line: el.line,
-            element: el.tag.clone(),
-            name: el.name().to_string(),
-            message: message.into(),
-        }
-    }
-
-    pub(super) fn attr<'e>(&self, el: &'e Element, key: &str) -> Result<&'e str, ModelError> {
-        el.attribute(key)
-            .ok_or_else(|| self.err(el, format!("missing attribute `{key}`")))
-    }
-
-    /// A finite number (a NaN or infinity is refused here, naming the URDF line, rather than by
-    /// the model validation, which cannot tell which file a value came from).
-    pub(super) fn num(&self, el: &Element, key: &str) -> Result<f64, ModelError> {
-        let t = self.attr(el, key)?;
-        match t.trim().parse::<f64>() {
-            Ok(v) if v.is_finite() => Ok(v),
-            Ok(_) => Err(self.err(
-                el,
-                format!("attribute `{key}` = `{t}` is not a finite number"),
-            )),
-            Err(_) => Err(self.err(el, format!("attribute `{key}` = `{t}` is not a number"))),
-        }
-    }
-
-    pub(super) fn vec3(&self, el: &Element, key: &str) -> Result<[f64; 3], ModelError> {
-        let t = self.attr(el, key)?;
-        let v: Vec<f64> = t
-            .split_whitespace()
-            .map(|x| x.parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|_| self.err(el, format!("attribute `{key}` = `{t}` is not 3 numbers")))?;
-        if v.iter().any(|x| !x.is_finite()) {
-            return Err(self.err(
-                el,
-                format!("attribute `{key}` = `{t}` is not 3 finite numbers"),
-            ));
-        }
-        v.try_into()
-            .map_err(|_| self.err(el, format!("attribute `{key}` = `{t}` is not 3 numbers")))
-    }
-
-    pub(super) fn child<'e>(&self, el: &'e Element, tag: &str) -> Result<&'e Element, ModelError> {
-        el.child(tag)
-            .ok_or_else(|| self.err(el, format!("missing <{tag}>")))
-    }
-
-    /// `<origin xyz rpy>` child (identity when absent).
-    pub(super) fn origin(&self, el: &Element) -> Result<([f64; 3], [f64; 3]), ModelError> {
-        match el.child("origin") {
-            Some(o) => Ok((
-                if o.attribute("xyz").is_some() {
-                    self.vec3(o, "xyz")?
-                } else {
-                    [0.0; 3]
-                },
-                if o.attribute("rpy").is_some() {
-                    self.vec3(o, "rpy")?
-                } else {
-                    [0.0; 3]
-                },
-            )),
-            None => Ok(([0.0; 3], [0.0; 3])),
-        }
-    }
-}
-
 pub(in crate::model) fn load(stem: &Path) -> Result<Model, ModelError> {
     let urdf_path = with_ext(stem, "urdf");
     let toml_path = with_ext(stem, "toml");
@@ -259,24 +183,21 @@ pub(in crate::model) fn load(stem: &Path) -> Result<Model, ModelError> {
             format!("`{}` is not supported (expected `{FORMAT}`)", t.format),
         ));
     }
-    let uc = UrdfCx {
+    let uc = Urdf {
         path: urdf_path.clone(),
+        text: Text::new(&urdf_text),
     };
-    let root = xml::parse(&urdf_path, &urdf_text)?;
-    if root.tag != "robot" {
-        return Err(uc.err(&root, "expected the root element <robot>"));
+    let robot = uc.read()?;
+    let mut links: HashMap<&str, &urdf_rs::Link> = HashMap::new();
+    for l in &robot.links {
+        if links.insert(l.name.as_str(), l).is_some() {
+            return Err(uc.err(uc.named("link", &l.name, 1), "name used twice"));
+        }
     }
-    let mut links: HashMap<&str, &Element> = HashMap::new();
-    let mut urdf_joints: HashMap<&str, &Element> = HashMap::new();
-    for c in &root.children {
-        let map = match c.tag.as_str() {
-            "link" => &mut links,
-            "joint" => &mut urdf_joints,
-            _ => return Err(uc.err(c, "unsupported element (expected link or joint)")),
-        };
-        let name = uc.attr(c, "name")?;
-        if map.insert(name, c).is_some() {
-            return Err(uc.err(c, "name used twice"));
+    let mut urdf_joints: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
+    for j in &robot.joints {
+        if urdf_joints.insert(j.name.as_str(), j).is_some() {
+            return Err(uc.err(uc.named("joint", &j.name, 1), "name used twice"));
         }
     }
     let s = Sources {
@@ -287,7 +208,7 @@ pub(in crate::model) fn load(stem: &Path) -> Result<Model, ModelError> {
         urdf_joints,
         urdf_path: urdf_path.clone(),
         toml_path: toml_path.clone(),
-        root: &root,
+        robot: &robot,
     };
     let bodies = load_bodies(&s)?;
     let mut model = load_skeleton(&s, bodies)?;

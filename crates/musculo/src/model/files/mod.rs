@@ -34,6 +34,15 @@
 //! Numbers are written in Rust's shortest round-trip form, so `load(write(m)) == m` exactly (up to the
 //! multi-angle orientation caveat above). [`load`] checks that both files describe the same bodies,
 //! joints and spheres and reports disagreements with the file and field.
+//!
+//! # Reading and writing
+//! The URDF is read with `urdf-rs` ([`urdf_read`]); as it reports no positions, each error finds
+//! its line by a search of the text. Its reading follows the URDF specification where the former
+//! in-house reader was stricter: an absent `<axis>` is (1, 0, 0), absent `lower`/`upper` of a
+//! `<limit>` are 0 (still compared with the TOML range), and top-level elements other than `<link>`
+//! and `<joint>` (`<material>`, `<gazebo>`, `<transmission>`) and `<visual>`s are ignored; a
+//! `<limit>` needs its `velocity`. The writer ([`urdf_write`]) stays hand-written (its header says
+//! why).
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -43,7 +52,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::forces::{CoordinateActuatorParams, CoordinateLimitParams, HuntCrossleyParams};
 use crate::muscle::ThelenParams;
-use crate::osim::xml::{self, Element};
 
 use super::{
     Body, ContactGeometry, ContactParameters, ContactShape, Coordinate, CoordinateActuator,
@@ -59,6 +67,7 @@ mod load;
 mod parts;
 mod rotation;
 mod schema;
+mod urdf_read;
 mod urdf_write;
 
 pub(super) use load::load;
@@ -66,6 +75,7 @@ use load::*;
 use parts::*;
 use rotation::*;
 use schema::*;
+use urdf_read::*;
 use urdf_write::*;
 
 fn with_ext(stem: &Path, ext: &str) -> PathBuf {

@@ -6,13 +6,13 @@ use super::*;
 /// Both files of a model, parsed, with their contexts for error messages.
 pub(super) struct Sources<'a> {
     pub(super) tc: TomlCx<'a>,
-    pub(super) uc: UrdfCx,
+    pub(super) uc: Urdf<'a>,
     pub(super) t: TomlModel,
-    pub(super) links: HashMap<&'a str, &'a Element>,
-    pub(super) urdf_joints: HashMap<&'a str, &'a Element>,
+    pub(super) links: HashMap<&'a str, &'a urdf_rs::Link>,
+    pub(super) urdf_joints: HashMap<&'a str, &'a urdf_rs::Joint>,
     pub(super) urdf_path: PathBuf,
     pub(super) toml_path: PathBuf,
-    pub(super) root: &'a Element,
+    pub(super) robot: &'a urdf_rs::Robot,
 }
 
 pub(super) fn name_index<'n>(names: impl Iterator<Item = &'n str>) -> HashMap<String, usize> {
@@ -44,23 +44,28 @@ pub(super) fn load_bodies(s: &Sources<'_>) -> Result<Vec<Body>, ModelError> {
             mass_center: [0.0; 3],
             inertia: [0.0; 6],
         };
-        if let Some(inertial) = link.child("inertial") {
-            if i == 0 {
-                return Err(uc.err(inertial, "the ground link has no inertial"));
+        // `urdf-rs` gives a zero inertial for a link without one: look for the element itself.
+        let el = uc.named("link", name, 0);
+        match uc.text.child(el, "inertial", 0) {
+            Some(ie) if i == 0 => return Err(uc.err(ie, "the ground link has no inertial")),
+            Some(ie) => {
+                let inertial = &link.inertial;
+                body.mass_center = uc.origin(ie, &inertial.origin)?.0;
+                body.mass = uc.finite(uc.sub(ie, &["mass"]), "value", inertial.mass.value)?;
+                let (at, v) = (uc.sub(ie, &["inertia"]), &inertial.inertia);
+                body.inertia = [
+                    uc.finite(at, "ixx", v.ixx)?,
+                    uc.finite(at, "iyy", v.iyy)?,
+                    uc.finite(at, "izz", v.izz)?,
+                    uc.finite(at, "ixy", v.ixy)?,
+                    uc.finite(at, "ixz", v.ixz)?,
+                    uc.finite(at, "iyz", v.iyz)?,
+                ];
             }
-            body.mass_center = uc.origin(inertial)?.0;
-            body.mass = uc.num(uc.child(inertial, "mass")?, "value")?;
-            let ie = uc.child(inertial, "inertia")?;
-            body.inertia = [
-                uc.num(ie, "ixx")?,
-                uc.num(ie, "iyy")?,
-                uc.num(ie, "izz")?,
-                uc.num(ie, "ixy")?,
-                uc.num(ie, "ixz")?,
-                uc.num(ie, "iyz")?,
-            ];
-        } else if i != 0 {
-            return Err(uc.err(link, "missing <inertial> (every body link has one)"));
+            None if i != 0 => {
+                return Err(uc.err(el, "missing <inertial> (every body link has one)"));
+            }
+            None => {}
         }
         bodies.push(body);
     }
@@ -218,7 +223,7 @@ pub(super) fn load_chains(s: &Sources<'_>, model: &mut Model) -> Result<(), Mode
         urdf_joints,
         urdf_path,
         toml_path,
-        root,
+        robot,
         ..
     } = s;
     let body_index = name_index(model.bodies.iter().map(|b| b.name.as_str()));
@@ -229,8 +234,9 @@ pub(super) fn load_chains(s: &Sources<'_>, model: &mut Model) -> Result<(), Mode
         // The child frame is needed to know whether a `J_child_frame` stage exists: read it first.
         let name = model.joints[ji].name.clone();
         let cf_name = format!("{name}_child_frame");
-        if let Some(el) = urdf_joints.get(cf_name.as_str()) {
-            let (xyz, rpy) = uc.origin(el)?;
+        if let Some(j) = urdf_joints.get(cf_name.as_str()) {
+            let el = uc.named("joint", &cf_name, 0);
+            let (xyz, rpy) = uc.origin(el, &j.origin)?;
             model.joints[ji].child_frame = frame_from_inverse(xyz, rpy);
             if model.joints[ji].child_frame == OffsetFrame::default() {
                 return Err(uc.err(
@@ -255,11 +261,15 @@ pub(super) fn load_chains(s: &Sources<'_>, model: &mut Model) -> Result<(), Mode
                 ),
             )
         })?;
-        let parent_link = uc.attr(uc.child(first, "parent")?, "link")?;
-        let parent = *body_index
-            .get(parent_link)
-            .ok_or_else(|| uc.err(first, format!("parent link `{parent_link}` is not a body")))?;
-        let (xyz, rpy) = uc.origin(first)?;
+        let first_el = uc.named("joint", &stages[0].joint, 0);
+        let parent_link = first.parent.link.as_str();
+        let parent = *body_index.get(parent_link).ok_or_else(|| {
+            uc.err(
+                first_el,
+                format!("parent link `{parent_link}` is not a body"),
+            )
+        })?;
+        let (xyz, rpy) = uc.origin(first_el, &first.origin)?;
         model.joints[ji].parent = parent;
         model.joints[ji].parent_frame = OffsetFrame {
             translation: xyz,
@@ -267,7 +277,7 @@ pub(super) fn load_chains(s: &Sources<'_>, model: &mut Model) -> Result<(), Mode
         };
         let mut prev = parent_link.to_string();
         for (n, st) in stages.iter().enumerate() {
-            let el = urdf_joints.get(st.joint.as_str()).ok_or_else(|| {
+            let j = urdf_joints.get(st.joint.as_str()).ok_or_else(|| {
                 tc.err(
                     format!("joints.{name}"),
                     format!(
@@ -278,7 +288,8 @@ pub(super) fn load_chains(s: &Sources<'_>, model: &mut Model) -> Result<(), Mode
                 )
             })?;
             seen_joints += 1;
-            let jtype = uc.attr(el, "type")?;
+            let el = uc.named("joint", &st.joint, 0);
+            let jtype = joint_type_name(&j.joint_type);
             if jtype != st.kind {
                 return Err(uc.err(
                     el,
@@ -288,14 +299,14 @@ pub(super) fn load_chains(s: &Sources<'_>, model: &mut Model) -> Result<(), Mode
                     ),
                 ));
             }
-            let p = uc.attr(uc.child(el, "parent")?, "link")?;
+            let p = j.parent.link.as_str();
             if p != prev {
                 return Err(uc.err(
                     el,
                     format!("parent link `{p}` breaks the chain (expected `{prev}`)"),
                 ));
             }
-            let c = uc.attr(uc.child(el, "child")?, "link")?;
+            let c = j.child.link.as_str();
             if n + 1 < stages.len() {
                 if c != st.child {
                     return Err(uc.err(el, format!("child link `{c}` (expected `{}`)", st.child)));
@@ -308,7 +319,8 @@ pub(super) fn load_chains(s: &Sources<'_>, model: &mut Model) -> Result<(), Mode
                 model.joints[ji].child = child;
             }
             if st.kind != "fixed" {
-                let axis = uc.vec3(uc.child(el, "axis")?, "xyz")?;
+                // An absent `<axis>` is URDF's default (1, 0, 0), as `urdf-rs` reads it.
+                let axis = uc.finite3(uc.sub(el, &["axis"]), "xyz", j.axis.xyz.0)?;
                 if axis != st.axis {
                     return Err(uc.err(
                         el,
@@ -335,13 +347,13 @@ pub(super) fn load_chains(s: &Sources<'_>, model: &mut Model) -> Result<(), Mode
             ),
         });
     }
-    if let Some(l) = root.children.iter().filter(|c| c.tag == "link").find(|c| {
-        !expected_links
-            .iter()
-            .any(|e| Some(e.as_str()) == c.attribute("name"))
-    }) {
+    if let Some(l) = robot
+        .links
+        .iter()
+        .find(|l| !expected_links.contains(&l.name))
+    {
         return Err(uc.err(
-            l,
+            uc.named("link", &l.name, 0),
             "link is neither a TOML body nor an intermediate link of a joint chain",
         ));
     }
@@ -487,13 +499,18 @@ pub(super) fn load_contact(s: &Sources<'_>, model: &mut Model) -> Result<(), Mod
             .ok_or_else(|| tc.err(field, format!("body `{name}` does not exist")))
     };
     // Contact geometry: half-spaces from the TOML, spheres from the URDF collisions.
-    let mut spheres: HashMap<String, (usize, &Element)> = HashMap::new();
+    let mut spheres: HashMap<String, (usize, &urdf_rs::Collision, Span)> = HashMap::new();
     for (bi, b) in t.bodies.iter().enumerate() {
         if let Some(link) = links.get(b.as_str()) {
-            for c in link.children.iter().filter(|c| c.tag == "collision") {
-                let name = uc.attr(c, "name")?;
-                if spheres.insert(name.to_string(), (bi, c)).is_some() {
-                    return Err(uc.err(c, "collision name used twice"));
+            let el = uc.named("link", b, 0);
+            for (k, c) in link.collision.iter().enumerate() {
+                let at = uc.text.child(el, "collision", k).unwrap_or(el);
+                let name = c
+                    .name
+                    .as_deref()
+                    .ok_or_else(|| uc.err(at, "missing attribute `name`"))?;
+                if spheres.insert(name.to_string(), (bi, c, at)).is_some() {
+                    return Err(uc.err(at, "collision name used twice"));
                 }
             }
         }
@@ -502,7 +519,7 @@ pub(super) fn load_contact(s: &Sources<'_>, model: &mut Model) -> Result<(), Mod
         let field = format!("contact_geometry.{}", g.name);
         let geometry = match g.shape.as_str() {
             "sphere" => {
-                let (body, c) = spheres.remove(&g.name).ok_or_else(|| {
+                let (body, c, at) = spheres.remove(&g.name).ok_or_else(|| {
                     tc.err(
                         field.clone(),
                         format!(
@@ -512,8 +529,13 @@ pub(super) fn load_contact(s: &Sources<'_>, model: &mut Model) -> Result<(), Mod
                         ),
                     )
                 })?;
-                let (xyz, rpy) = uc.origin(c)?;
-                let sphere = uc.child(uc.child(c, "geometry")?, "sphere")?;
+                let (xyz, rpy) = uc.origin(at, &c.origin)?;
+                let urdf_rs::Geometry::Sphere { radius } = c.geometry else {
+                    return Err(uc.err(
+                        uc.sub(at, &["geometry"]),
+                        "missing <sphere> (a collision is a contact sphere)",
+                    ));
+                };
                 ContactGeometry {
                     name: g.name.clone(),
                     body,
@@ -522,7 +544,7 @@ pub(super) fn load_contact(s: &Sources<'_>, model: &mut Model) -> Result<(), Mod
                         orientation: body_xyz_from_rpy(rpy),
                     },
                     shape: ContactShape::Sphere {
-                        radius: uc.num(sphere, "radius")?,
+                        radius: uc.finite(uc.sub(at, &["geometry", "sphere"]), "radius", radius)?,
                     },
                 }
             }
@@ -553,9 +575,9 @@ pub(super) fn load_contact(s: &Sources<'_>, model: &mut Model) -> Result<(), Mod
         };
         model.contact_geometry.push(geometry);
     }
-    if let Some((name, (_, c))) = spheres.iter().next() {
+    if let Some((name, &(_, _, at))) = spheres.iter().next() {
         return Err(uc.err(
-            c,
+            at,
             format!("collision `{name}` is not listed in the TOML's contact_geometry"),
         ));
     }
@@ -611,9 +633,16 @@ pub(super) fn check_limits(s: &Sources<'_>, model: &Model) -> Result<(), ModelEr
             ) else {
                 continue;
             };
-            let el = urdf_joints[st.joint.as_str()];
-            let limit = uc.child(el, "limit")?;
-            let range = [uc.num(limit, "lower")?, uc.num(limit, "upper")?];
+            let j = urdf_joints[st.joint.as_str()];
+            let el = uc.named("joint", &st.joint, 0);
+            let limit = uc
+                .text
+                .child(el, "limit", 0)
+                .ok_or_else(|| uc.err(el, "missing <limit>"))?;
+            let range = [
+                uc.finite(limit, "lower", j.limit.lower)?,
+                uc.finite(limit, "upper", j.limit.upper)?,
+            ];
             if range != model.coordinates[c].range {
                 return Err(uc.err(
                     limit,
