@@ -292,11 +292,24 @@ fn structural_urdf_errors_are_blamed_on_their_line() {
         "<mass value=\"11.777\"/>",
         "<mass value=\"11.777\">",
     );
-    assert!(
-        e.contains("unclosed.urdf:") && e.contains("malformed XML"),
-        "{e}"
+    blames("unclosed", &e, line(&t, "</inertial>"), &["malformed XML"]);
+    let (e, t) = broken(
+        "unquoted",
+        "<mass value=\"11.777\"/>",
+        "<mass value=11.777/>",
     );
-    let _ = t;
+    blames("unquoted", &e, line(&t, "value=11.777"), &["malformed XML"]);
+    let (e, t) = broken(
+        "cone",
+        "<sphere radius=\"0.05\"/>",
+        "<cone radius=\"0.05\"/>",
+    );
+    blames(
+        "cone",
+        &e,
+        line(&t, "<cone"),
+        &["<cone>", "urdf-rs", "unknown variant `cone`"],
+    );
     // A body link without an inertial (`urdf-rs` would read zeros).
     let pelvis = "<link name=\"pelvis\">\n    <inertial>\n      <origin xyz=\"-0.0707 0 0\" rpy=\"0 0 0\"/>\n      <mass value=\"11.777\"/>\n      <inertia ixx=\"0.1028\" ixy=\"0\" ixz=\"0\" iyy=\"0.0871\" iyz=\"0\" izz=\"0.0579\"/>\n    </inertial>\n  </link>";
     let (e, t) = broken("no_inertial", pelvis, "<link name=\"pelvis\">\n  </link>");

@@ -109,7 +109,8 @@ impl<'a> Text<'a> {
                     end: self.text.len(),
                 };
             };
-            if self.in_comment(c) {
+            let after = self.text[c + close.len()..].chars().next();
+            if self.in_comment(c) || !matches!(after, Some(ch) if ch.is_whitespace() || ch == '>') {
                 at = c + close.len();
                 continue;
             }
@@ -172,7 +173,10 @@ impl<'a> Text<'a> {
         let start = self
             .starts(tag, 0, self.text.len())
             .into_iter()
-            .filter(|&s| self.attr(Span { start: s, end: s }, "name").map(|a| a.1) == Some(name))
+            .filter(|&s| {
+                self.attr(Span { start: s, end: s }, "name")
+                    .is_some_and(|a| unescape(a.1) == name)
+            })
             .nth(n)?;
         Some(self.element(tag, start))
     }
@@ -387,16 +391,16 @@ impl Urdf<'_> {
             });
             return (lacking.unwrap_or(el), String::new());
         }
-        // `unknown variant `ball``: the element holding that attribute value.
+        // `unknown variant `ball``: the element with that attribute value (a joint type), or the
+        // element of that name (a geometry).
         if let Some(word) = quoted("unknown variant `", '`') {
             let needle = [format!("\"{word}\""), format!("'{word}'")];
-            let at = std::iter::once(el)
-                .chain(["geometry"].iter().flat_map(|t| all(t)))
-                .find(|&c| {
-                    let tag = &self.text.text[c.start..self.text.start_tag_end(c.start).0];
-                    needle.iter().any(|n| tag.contains(n.as_str()))
-                })
-                .unwrap_or(el);
+            let tag = &self.text.text[el.start..self.text.start_tag_end(el.start).0];
+            let at = if needle.iter().any(|n| tag.contains(n.as_str())) {
+                el
+            } else {
+                self.text.child(el, word, 0).unwrap_or(el)
+            };
             return (at, String::new());
         }
         // `… for [1 2]` (a vector of the wrong length): the element with that attribute value.
@@ -435,6 +439,15 @@ impl Urdf<'_> {
         }
         (el, String::new())
     }
+}
+
+/// An attribute value with XML's predefined entities resolved (as `urdf-rs` gives names).
+fn unescape(v: &str) -> String {
+    v.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&apos;", "'")
+        .replace("&amp;", "&")
 }
 
 /// `s` on one line.
