@@ -1,5 +1,5 @@
 //! Loading: both files read and parsed (the URDF through [`super::urdf_read`]), the TOML's error
-//! context (file, line, field), and the entry point [`load`] that runs the per-part loaders of
+//! context (file, line, field), and the entry point [`load()`] that runs the per-part loaders of
 //! [`super::parts`].
 
 use super::*;

@@ -32,7 +32,7 @@
 //! order, and Hunt–Crossley parameters — all keyed by OpenSim names.
 //!
 //! Numbers are written in Rust's shortest round-trip form, so `load(write(m)) == m` exactly (up to the
-//! multi-angle orientation caveat above). [`load`] checks that both files describe the same bodies,
+//! multi-angle orientation caveat above). [`load()`] checks that both files describe the same bodies,
 //! joints and spheres and reports disagreements with the file and field.
 //!
 //! # Reading and writing

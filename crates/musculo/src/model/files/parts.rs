@@ -1,5 +1,5 @@
 //! The per-part loaders: bodies, skeleton (joints and coordinates), URDF chains, forces and
-//! contact, each reading both files through [`crate::model::load`]'s contexts.
+//! contact, each reading both files through the contexts of [`mod@super::load`].
 
 use super::*;
 
