@@ -135,18 +135,21 @@ fn bad_input_is_one_line_naming_the_file() {
     let dir = scratch("compare", "bad");
     let a = record(&dir);
     let out = dir.join("out");
+    let compare = |first: &Path, second: &Path| {
+        fails(&[
+            "compare-rollouts",
+            first.to_str().unwrap(),
+            second.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
     // A coordinate column missing.
     let text = std::fs::read_to_string(&a).unwrap();
     let broken = text.replacen("knee_angle_r,", "knee_r,", 1);
     let b = dir.join("b.csv");
     std::fs::write(&b, broken).unwrap();
-    let e = fails(&[
-        "compare-rollouts",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let e = compare(&a, &b);
     assert!(
         e.contains("b.csv:1:") && e.contains("no column `knee_angle_r`"),
         "{e}"
@@ -160,25 +163,13 @@ fn bad_input_is_one_line_naming_the_file() {
     cells[t] = "abc".into();
     lines[3] = cells.join(",");
     std::fs::write(&b, lines.join("\n")).unwrap();
-    let e = fails(&[
-        "compare-rollouts",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let e = compare(&a, &b);
     assert!(
         e.contains("b.csv:4:") && e.contains("column `pelvis_ty`: `abc`"),
         "{e}"
     );
     // No config next to the first file.
-    let e = fails(&[
-        "compare-rollouts",
-        b.to_str().unwrap(),
-        a.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let e = compare(&b, &a);
     assert!(e.contains("b.csv.config.toml: not found"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -24,6 +24,28 @@ fn fails(args: &[&str]) -> String {
     err
 }
 
+/// A small `tfa train` (2 workers × 32 steps, 16 hidden units, `iterations`) into `run`, with
+/// `extra` flags.
+fn train_small(run: &str, iterations: &str, extra: &[&str]) {
+    let mut args = vec!["train"];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&[
+        "--workers",
+        "2",
+        "--steps",
+        "32",
+        "--minibatch",
+        "32",
+        "--hidden",
+        "16",
+        "--iterations",
+        iterations,
+        "--out",
+        run,
+    ]);
+    ok(&args);
+}
+
 /// The reader: normaliser, layers, categorical head, straight from the JSON.
 struct Reader {
     mean: Vec<f64>,
@@ -132,21 +154,7 @@ fn exported_policy_acts_like_ppo_inference_and_bad_input_is_one_line() {
     let dir = scratch("roundtrip");
     let run = dir.join("run");
     let r = run.to_str().unwrap();
-    ok(&[
-        "train",
-        "--workers",
-        "2",
-        "--steps",
-        "32",
-        "--minibatch",
-        "32",
-        "--hidden",
-        "16",
-        "--iterations",
-        "2",
-        "--out",
-        r,
-    ]);
+    train_small(r, "2", &[]);
     let json = dir.join("policy.json");
     let j = json.to_str().unwrap();
     ok(&["export-policy", "--run", r, "--out", j]);
@@ -308,23 +316,7 @@ fn phase_policy_exports_the_phase_of_every_frame() {
     let dir = scratch("phase");
     let run = dir.join("run");
     let r = run.to_str().unwrap();
-    ok(&[
-        "train",
-        "--env-config",
-        "configs/walk_env.toml",
-        "--workers",
-        "2",
-        "--steps",
-        "32",
-        "--minibatch",
-        "32",
-        "--hidden",
-        "16",
-        "--iterations",
-        "1",
-        "--out",
-        r,
-    ]);
+    train_small(r, "1", &["--env-config", "configs/walk_env.toml"]);
     let json = dir.join("policy.json");
     ok(&["export-policy", "--run", r, "--out", json.to_str().unwrap()]);
     let doc: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
@@ -394,23 +386,7 @@ fn augmented_export_carries_the_predictor_as_served() {
     let dir = scratch("augmented");
     let run = dir.join("run");
     let r = run.to_str().unwrap();
-    ok(&[
-        "train",
-        "--obs",
-        "augmented",
-        "--workers",
-        "2",
-        "--steps",
-        "32",
-        "--minibatch",
-        "32",
-        "--hidden",
-        "16",
-        "--iterations",
-        "1",
-        "--out",
-        r,
-    ]);
+    train_small(r, "1", &["--obs", "augmented"]);
     let json = dir.join("policy.json");
     ok(&["export-policy", "--run", r, "--out", json.to_str().unwrap()]);
     let csv = dir.join("ep.csv");
