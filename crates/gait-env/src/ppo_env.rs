@@ -11,9 +11,12 @@ use crate::env::{EnvSnapshot, EnvSpec, EpisodeStatus};
 use crate::error::EnvError;
 use crate::vec_env::VecEnv;
 
-/// `num_envs` gait environments of one spec, as a [`VecEnvironment`].
+/// `num_envs` gait environments of one spec, as a [`VecEnvironment`]: the whole set (`tfa train`)
+/// or environments `first..first + num_envs` of a larger one (a rollout worker's share,
+/// `ppo::distributed`, seeded as the whole set would seed them).
 pub struct PpoVecEnv {
     inner: VecEnv,
+    first: usize,
     space: ActionSpace,
     actions: Vec<f32>,
 }
@@ -22,14 +25,31 @@ impl PpoVecEnv {
     /// `num_envs` environments of `spec` on rayon's global pool; the action space is the model's
     /// control ranges.
     pub fn new(spec: Arc<EnvSpec>, num_envs: usize) -> Result<PpoVecEnv, EnvError> {
+        PpoVecEnv::share(spec, num_envs, 0, None)
+    }
+
+    /// Environments `first..first + num_envs` of a larger set, on `threads` threads of their own
+    /// (`None`: rayon's global pool).
+    pub fn share(
+        spec: Arc<EnvSpec>,
+        num_envs: usize,
+        first: usize,
+        threads: Option<usize>,
+    ) -> Result<PpoVecEnv, EnvError> {
         let space = ActionSpace::new(spec.control_ranges())
             .map_err(|e| EnvError::Invalid(format!("gait control ranges: {e}")))?;
-        let inner = VecEnv::new(spec, num_envs, None)?;
+        let inner = VecEnv::new(spec, num_envs, threads)?;
         Ok(PpoVecEnv {
             inner,
+            first,
             space,
             actions: Vec::new(),
         })
+    }
+
+    /// The index of the first environment in the whole set.
+    pub fn first(&self) -> usize {
+        self.first
     }
 }
 
@@ -55,7 +75,7 @@ impl VecEnvironment for PpoVecEnv {
     }
 
     fn reset(&mut self, seed: u64, obs: &mut [f64]) -> Result<(), ppo::EnvError> {
-        let first = self.inner.reset(seed).map_err(ppo_error)?;
+        let first = self.inner.reset_from(seed, self.first).map_err(ppo_error)?;
         obs.iter_mut().zip(first).for_each(|(o, &x)| *o = x as f64);
         Ok(())
     }

@@ -11,8 +11,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 use serde::Serialize;
 
+use gait_env::ppo_env::PpoVecEnv;
 use ppo::distributed::RolloutPart;
-use ppo::{ActionSpace, IterationMetrics, PpoConfig, StepBatch, Trainer, VecEnvironment};
+use ppo::{ActionSpace, IterationMetrics, PpoConfig, Trainer, VecEnvironment};
 
 use crate::error;
 use crate::spec::Spec;
@@ -78,72 +79,6 @@ pub fn share(num_envs: usize, workers: usize, worker: usize) -> PyResult<(usize,
     })
 }
 
-/// `gait_env::VecEnv` seen through `ppo::VecEnvironment` (f32 ↔ f64, status mapping), seeding its
-/// environments as environments `first..` of the whole set. The same mapping as `tfa train`'s
-/// adapter (crates/tfa/src/commands/train.rs), which lives in the CLI crate.
-struct GaitWorkerEnv {
-    inner: gait_env::VecEnv,
-    first: usize,
-    space: ActionSpace,
-    actions: Vec<f32>,
-}
-
-impl VecEnvironment for GaitWorkerEnv {
-    fn name(&self) -> &str {
-        "gait"
-    }
-
-    fn num_envs(&self) -> usize {
-        self.inner.num_envs()
-    }
-
-    fn obs_dim(&self) -> usize {
-        self.inner.obs_len()
-    }
-
-    fn action_space(&self) -> &ActionSpace {
-        &self.space
-    }
-
-    fn reset(&mut self, seed: u64, obs: &mut [f64]) -> Result<(), ppo::EnvError> {
-        let first = self
-            .inner
-            .reset_from(seed, self.first)
-            .map_err(|e| ppo::EnvError(e.to_string()))?;
-        obs.iter_mut().zip(first).for_each(|(o, &x)| *o = x as f64);
-        Ok(())
-    }
-
-    fn step(&mut self, actions: &[f64], out: &mut StepBatch) -> Result<(), ppo::EnvError> {
-        self.actions.clear();
-        self.actions.extend(actions.iter().map(|&a| a as f32));
-        let d = self.inner.obs_len();
-        let step = self
-            .inner
-            .step(&self.actions)
-            .map_err(|e| ppo::EnvError(e.to_string()))?;
-        out.obs
-            .iter_mut()
-            .zip(step.observations)
-            .for_each(|(o, &x)| *o = x as f64);
-        for (i, status) in step.statuses.iter().enumerate() {
-            out.reward[i] = step.rewards[i] as f64;
-            out.status[i] = match status {
-                gait_env::EpisodeStatus::Running => ppo::EpisodeStatus::Running,
-                gait_env::EpisodeStatus::Terminated(_) => ppo::EpisodeStatus::Terminated,
-                gait_env::EpisodeStatus::Truncated => ppo::EpisodeStatus::Truncated,
-            };
-            if let Some(last) = step.final_observation(i) {
-                out.final_obs[i * d..(i + 1) * d]
-                    .iter_mut()
-                    .zip(last)
-                    .for_each(|(o, &x)| *o = x as f64);
-            }
-        }
-        Ok(())
-    }
-}
-
 fn action_space(spec: &Spec) -> PyResult<ActionSpace> {
     ActionSpace::new(spec.inner.control_ranges())
         .map_err(|e| error(format!("gait control ranges: {e}")))
@@ -154,7 +89,7 @@ fn action_space(spec: &Spec) -> PyResult<ActionSpace> {
 #[pyclass(module = "tfa._native")]
 pub struct Worker {
     trainer: Trainer,
-    env: GaitWorkerEnv,
+    env: PpoVecEnv,
 }
 
 #[pymethods]
@@ -174,14 +109,8 @@ impl Worker {
         let mut config = parse_ppo(ppo)?;
         let (first, n) = share(config.num_envs, workers, worker)?;
         config.num_envs = n;
-        let inner = gait_env::VecEnv::new(spec.inner.clone(), n, threads)
+        let mut env = PpoVecEnv::share(spec.inner.clone(), n, first, threads)
             .map_err(|e| error(format!("starting the gait environments: {e}")))?;
-        let mut env = GaitWorkerEnv {
-            inner,
-            first,
-            space: action_space(spec)?,
-            actions: Vec::new(),
-        };
         let trainer = py
             .detach(|| Trainer::worker(config, &mut env, worker as u64))
             .map_err(error)?;
@@ -191,7 +120,7 @@ impl Worker {
     /// `(first environment, number of environments)` of this worker.
     #[getter]
     fn share(&self) -> (usize, usize) {
-        (self.env.first, self.env.inner.num_envs())
+        (self.env.first(), self.env.num_envs())
     }
 
     /// Collects this iteration's rollout (and its GAE) with the current policy, the GIL released.
@@ -225,7 +154,7 @@ impl Worker {
                 obs.len()
             )));
         }
-        let a = self.env.space.dim();
+        let a = self.env.action_space().dim();
         let mut out = vec![0.0; obs.len() / d * a];
         self.trainer.act_deterministic(&obs, &mut out);
         Ok(out.chunks(a).map(<[f64]>::to_vec).collect())
