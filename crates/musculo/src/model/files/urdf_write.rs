@@ -64,7 +64,7 @@ pub(super) fn chain(m: &Model, j: &Joint) -> Vec<Stage> {
             if rotational {
                 (
                     [0.0; 3],
-                    rpy_from_matrix(&mat3(&axis_rotation(&Vector3::from(a.axis), v))),
+                    rpy_from_matrix(&axis_rotation(&Vector3::from(a.axis), v)),
                 )
             } else {
                 ([a.axis[0] * v, a.axis[1] * v, a.axis[2] * v], [0.0; 3])
