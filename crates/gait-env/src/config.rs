@@ -13,7 +13,9 @@
 //! - **reference-state initialisation** — [`EpisodeConfig::random_start`]: the episode starts at a
 //!   uniformly drawn reference frame, coordinates *and* speeds from that frame, and the imitation
 //!   targets (and the phase) run on from it, so the policy meets every phase of the gait early in
-//!   training instead of only the first steps after frame 0;
+//!   training instead of only the first steps after frame 0 — and
+//!   [`EpisodeConfig::first_frame_share`], a share of episodes that start at frame 0 all the same
+//!   (the evaluation protocol's start, otherwise met once in ~1 000 episodes);
 //! - **early termination** — [`EpisodeConfig::max_pose_error`], [`EpisodeConfig::max_pelvis_height_error`],
 //!   [`EpisodeConfig::max_pelvis_tilt_error`]: the episode is *terminated* (no bootstrapping) once the
 //!   pose strays from the reference, so the value of a state the policy cannot recover from is not
@@ -71,6 +73,12 @@ pub struct EpisodeConfig {
     pub max_episode_steps: usize,
     /// Reset to a uniformly drawn imitation frame (seeded) instead of frame 0. Thesis `false`.
     pub random_start: bool,
+    /// With `random_start`: the share of episodes (drawn per episode, seeded) that start at frame 0
+    /// all the same. The evaluation protocol starts every episode at frame 0, a state drawn once per
+    /// ~1 000 episodes under uniform starts; a policy trained that way can walk from mid-gait and
+    /// still fall from the standing start. Absent = 0 (uniform starts only).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub first_frame_share: f64,
     /// Shift `pelvis_tx` / `pelvis_tz` at reset so the episode starts at x = z = 0. Default `false`.
     pub start_at_origin: bool,
     /// Standard deviation (rad) of seeded Gaussian noise added at reset to every unlocked rotational
@@ -180,6 +188,7 @@ impl EnvConfig {
         let mut c = self.clone();
         let e = &mut c.episode;
         e.random_start = false;
+        e.first_frame_share = 0.0;
         (e.start_noise_angle, e.start_noise_speed) = (0.0, 0.0);
         e.max_pose_error = None;
         e.max_pelvis_height_error = None;
@@ -268,6 +277,17 @@ impl EnvConfig {
                     "{name} = {v} (expected a finite bound > 0, or leave it out to switch it off)"
                 )));
             }
+        }
+        let share = self.episode.first_frame_share;
+        if !(0.0..=1.0).contains(&share) {
+            return Err(bad(format!(
+                "episode.first_frame_share = {share} (expected a share of episodes in [0, 1])"
+            )));
+        }
+        if share > 0.0 && !self.episode.random_start {
+            return Err(bad(format!(
+                "episode.first_frame_share = {share} needs episode.random_start = true (without it every episode starts at frame 0)"
+            )));
         }
         if self.episode.max_episode_steps == 0 {
             return Err(bad("episode.max_episode_steps = 0 (expected ≥ 1)".into()));

@@ -580,8 +580,14 @@ impl GaitEnv {
         let spec = self.spec.clone();
         let n_frames = spec.imitation.n_frames();
         let mut rng = self.episode_rng();
-        self.start = if spec.config.episode.random_start {
-            rng.random_range(0..n_frames - 1)
+        let episode = &spec.config.episode;
+        self.start = if episode.random_start {
+            // The frame is drawn first, so the uniform frames do not depend on the share; the
+            // second draw only when a share is set, so runs without one keep their streams.
+            let frame = rng.random_range(0..n_frames - 1);
+            let first =
+                episode.first_frame_share > 0.0 && rng.random::<f64>() < episode.first_frame_share;
+            if first { 0 } else { frame }
         } else {
             0
         };

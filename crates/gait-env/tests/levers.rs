@@ -416,3 +416,53 @@ fn pelvis_position_error_terminates() {
         assert_eq!(pelvis_position_error, distances[first_beyond]);
     }
 }
+
+/// The first-frame share: with RSI, about that share of episodes starts at frame 0 (the evaluation
+/// protocol's start), the others at the frames uniform starts draw; a share without RSI is refused.
+#[test]
+fn first_frame_share_starts_that_share_of_episodes_at_frame_zero() {
+    let starts = |share: f64| {
+        let spec = common::spec_with(|c| {
+            c.episode.random_start = true;
+            c.episode.first_frame_share = share;
+        });
+        let mut env = GaitEnv::new(spec, 3);
+        (0..200)
+            .map(|_| {
+                env.reset().unwrap();
+                env.frame()
+            })
+            .collect::<Vec<_>>()
+    };
+    let uniform = starts(0.0);
+    let shared = starts(0.3);
+    let at_zero = shared.iter().filter(|&&f| f == 0).count();
+    assert!((40..=80).contains(&at_zero), "{at_zero} of 200 at frame 0");
+    assert!(uniform.iter().filter(|&&f| f == 0).count() <= 2);
+    // Every other episode starts where uniform starts put it.
+    for (u, s) in uniform.iter().zip(&shared) {
+        assert!(*s == 0 || s == u, "uniform {u}, with the share {s}");
+    }
+    assert_eq!(starts(1.0).iter().filter(|&&f| f != 0).count(), 0);
+
+    let mut config = gait_env::EnvConfig::thesis();
+    config.episode.first_frame_share = 0.3;
+    let e = config
+        .validate(std::path::Path::new("walk.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("walk.toml") && e.contains("needs episode.random_start"),
+        "{e}"
+    );
+    config.episode.random_start = true;
+    config.episode.first_frame_share = 1.5;
+    let e = config
+        .validate(std::path::Path::new("walk.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("first_frame_share = 1.5") && e.contains("[0, 1]"),
+        "{e}"
+    );
+}

@@ -144,6 +144,73 @@ impl Trainer {
     }
 }
 
+/// What [`Trainer::from_learner_of`] took over from another run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdoptedLearner {
+    /// Iterations the source run had completed.
+    pub iteration: u64,
+    /// Environment steps the source run had taken.
+    pub global_step: u64,
+}
+
+impl Trainer {
+    /// A fresh trainer for `config` and `env` (iteration 0, environments reset with `config.seed`)
+    /// that continues the *learner* of the checkpoint at `source`: policy and value weights, the
+    /// Gaussian log-std, both optimiser states and the observation normaliser. Fine-tuning a policy
+    /// in a changed environment (other starts, bounds or reward): what it learnt carries over,
+    /// counters and episodes start anew. The networks must have the same shapes (observation size,
+    /// actions, categories, hidden layers) and the optimisers the same kinds; every other setting is
+    /// `config`'s.
+    pub fn from_learner_of(
+        config: PpoConfig,
+        env: &mut dyn VecEnvironment,
+        source: &Path,
+    ) -> Result<(Self, AdoptedLearner), PpoError> {
+        let (a, stored) = open_checkpoint(source)?;
+        let mut t = Trainer::new(config, env)?;
+        if stored.policy != t.config.policy {
+            return Err(a
+                .error(format!(
+                    "policy '{:?}', this run's is '{:?}'",
+                    stored.policy, t.config.policy
+                ))
+                .into());
+        }
+        let policy = Mlp::load_from(&a, "policy")?;
+        let value = Mlp::load_from(&a, "value")?;
+        if !same_shapes(&policy, &t.policy.policy.net) || !same_shapes(&value, &t.value.net) {
+            return Err(a
+                .error(format!(
+                    "network shapes differ from this run's ({} inputs, {} hidden layers of {}, {} categories): fine-tuning keeps the networks",
+                    env.obs_dim(),
+                    t.config.hidden_layers,
+                    t.config.hidden_width,
+                    t.config.categories
+                ))
+                .into());
+        }
+        t.policy.policy.net = policy;
+        t.value.net = value;
+        if let ActionHead::Gaussian { log_std } = &mut t.policy.policy.head {
+            *log_std = a.matrix_shaped("policy.log_std", 1, log_std.cols())?;
+        }
+        t.policy.opt.load_state_from(&a, "policy_opt")?;
+        t.value.opt.load_state_from(&a, "value_opt")?;
+        let d = env.obs_dim();
+        t.obs_norm.mean = a.f64s("obs_norm.mean", Some(d))?;
+        t.obs_norm.var = a.f64s("obs_norm.var", Some(d))?;
+        t.obs_norm.count = a.f64s("obs_norm.count", Some(1))?[0];
+        let progress = a.u64s("ppo.progress", Some(2))?;
+        Ok((
+            t,
+            AdoptedLearner {
+                iteration: progress[0],
+                global_step: progress[1],
+            },
+        ))
+    }
+}
+
 /// Opens the checkpoint at `path`: checks its version and parses the configuration it was written
 /// with (errors name the file and the record).
 pub(crate) fn open_checkpoint(path: &Path) -> Result<(Archive, PpoConfig), PpoError> {

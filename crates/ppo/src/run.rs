@@ -82,6 +82,31 @@ pub fn write_metrics(path: &Path, history: &[IterationMetrics]) -> Result<(), Pp
     Ok(nn::write_atomic(path, text.as_bytes())?)
 }
 
+/// Starts a run in `dir` from the learner of another run's checkpoint
+/// ([`Trainer::from_learner_of`]): writes its iteration-0 checkpoint and an empty `metrics.csv`, so
+/// [`train_in_dir`] with `resume` goes on from there. `dir` must not hold a run yet.
+pub fn fine_tune_in_dir(
+    config: &PpoConfig,
+    env: &mut dyn VecEnvironment,
+    dir: &Path,
+    source: &Path,
+) -> Result<crate::checkpoint::AdoptedLearner, PpoError> {
+    let checkpoint = dir.join(CHECKPOINT_FILE);
+    if checkpoint.exists() {
+        return Err(run_err(
+            dir,
+            "already holds a run (checkpoint.bin); choose another directory",
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| run_err(dir, e))?;
+    let (trainer, adopted) = Trainer::from_learner_of(config.clone(), env, source)?;
+    trainer.save_checkpoint(env, &checkpoint)?;
+    let mut header = CSV_HEADER.join(",");
+    header.push('\n');
+    nn::write_atomic(&dir.join(METRICS_FILE), header.as_bytes())?;
+    Ok(adopted)
+}
+
 /// Trains in a run directory (fresh or resumed), calling `progress` after every iteration.
 /// Returns the trainer and the full metrics history; `trainer.iteration` is below
 /// `config.iterations` when `options.stop` ended it early (with a checkpoint of that iteration).

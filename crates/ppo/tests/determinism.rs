@@ -181,3 +181,67 @@ fn first_iteration_and_stop_request_are_checkpointed() {
     assert_eq!(done, 4, "the stopped iteration is checkpointed");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Fine-tuning (`run::fine_tune_in_dir`): the new run starts at iteration 0 with the source run's
+/// networks, optimiser states and normaliser, under its own seed and settings, deterministically;
+/// networks of another shape are refused with the file named.
+#[test]
+fn fine_tuning_continues_the_learner_in_a_new_run() {
+    let source = config(PolicyKind::Categorical);
+    let source_dir = temp_dir("fine-source");
+    let options = |dir: &std::path::Path, resume| RunOptions {
+        dir: dir.to_path_buf(),
+        resume,
+        checkpoint_every: 0,
+        title: "fine-tune".into(),
+        stop: None,
+    };
+    let mut env = SerialVecEnv::<CartPole>::new(source.num_envs, 500);
+    let (trained, _) =
+        train_in_dir(&source, &mut env, &options(&source_dir, false), &mut |_| {}).unwrap();
+    let checkpoint = source_dir.join(ppo::run::CHECKPOINT_FILE);
+
+    let tuned = PpoConfig {
+        seed: 8,
+        iterations: 2,
+        ent_coef: 0.0,
+        ..source.clone()
+    };
+    let run = |name: &str| {
+        let dir = temp_dir(name);
+        let mut env = SerialVecEnv::<CartPole>::new(tuned.num_envs, 500);
+        let adopted = ppo::run::fine_tune_in_dir(&tuned, &mut env, &dir, &checkpoint).unwrap();
+        assert_eq!((adopted.iteration, adopted.global_step), (4, 4 * 4 * 128));
+        let mut env = SerialVecEnv::<CartPole>::new(tuned.num_envs, 500);
+        let start = ppo::Trainer::load_checkpoint(
+            tuned.clone(),
+            &mut env,
+            &dir.join(ppo::run::CHECKPOINT_FILE),
+        )
+        .unwrap();
+        assert_eq!(start.iteration, 0);
+        assert!(start.policy() == trained.policy() && start.value() == trained.value());
+        assert_eq!(start.obs_norm, trained.obs_norm);
+        let mut env = SerialVecEnv::<CartPole>::new(tuned.num_envs, 500);
+        train_in_dir(&tuned, &mut env, &options(&dir, true), &mut |_| {})
+            .unwrap()
+            .0
+    };
+    let (a, b) = (run("fine-a"), run("fine-b"));
+    assert_eq!(a.iteration, 2);
+    assert!(a.policy() == b.policy() && a.obs_norm == b.obs_norm);
+    assert!(a.policy() != trained.policy(), "fine-tuning trains");
+
+    let wider = PpoConfig {
+        hidden_width: 16,
+        ..tuned.clone()
+    };
+    let mut env = SerialVecEnv::<CartPole>::new(wider.num_envs, 500);
+    let e = ppo::run::fine_tune_in_dir(&wider, &mut env, &temp_dir("fine-wide"), &checkpoint)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("checkpoint.bin") && e.contains("network shapes differ"),
+        "{e}"
+    );
+}

@@ -190,3 +190,89 @@ fn augmented_training_uses_the_trained_predictor() {
     );
     std::fs::remove_dir_all(&dir).expect("cleanup");
 }
+
+/// `--init-from`: a new run fine-tunes another run's learner in its own environment (here the
+/// walking one with a first-frame share), from iteration 0, with an `init_from.toml` naming the
+/// source; networks of another shape (the thesis environment has no phase input) are refused in
+/// one line naming the checkpoint.
+#[test]
+fn init_from_fine_tunes_another_run_in_a_new_environment() {
+    let source = scratch("fine-source");
+    let tuned = scratch("fine-tuned");
+    let (s, t) = (
+        source.to_str().expect("utf-8"),
+        tuned.to_str().expect("utf-8"),
+    );
+    train(&[
+        "--config",
+        "configs/walk.toml",
+        "--iterations",
+        "2",
+        "--out",
+        s,
+    ]);
+    let env = scratch("fine-env.toml");
+    let walk_env = std::fs::read_to_string(repo().join("configs/walk_env.toml")).expect("walk env");
+    let walk_env = walk_env
+        .replace(
+            "model = \"models/",
+            &format!("model = \"{}/models/", repo().display()),
+        )
+        .replace(
+            "imitation = \"data/",
+            &format!("imitation = \"{}/data/", repo().display()),
+        )
+        .replace(
+            "random_start = true",
+            "random_start = true\nfirst_frame_share = 0.5",
+        );
+    std::fs::write(&env, walk_env).expect("env file");
+    train(&[
+        "--config",
+        "configs/walk.toml",
+        "--env-config",
+        env.to_str().expect("utf-8"),
+        "--init-from",
+        s,
+        "--iterations",
+        "1",
+        "--out",
+        t,
+    ]);
+    assert_eq!(deterministic_metrics(&tuned).len(), 1);
+    let report = std::fs::read_to_string(tuned.join("init_from.toml")).expect("init_from.toml");
+    assert!(
+        report.contains("source_iteration = 2") && report.contains("source_sha256 = \""),
+        "{report}"
+    );
+    let config = std::fs::read_to_string(tuned.join("config.toml")).expect("config");
+    assert!(config.contains("first_frame_share = 0.5"), "{config}");
+
+    let thesis = scratch("fine-thesis");
+    let output = Command::new(env!("CARGO_BIN_EXE_tfa"))
+        .current_dir(repo())
+        .args([
+            "train",
+            "--workers",
+            "2",
+            "--steps",
+            "24",
+            "--minibatch",
+            "24",
+        ])
+        .args(["--hidden", "16", "--iterations", "1", "--init-from", s])
+        .args(["--out", thesis.to_str().expect("utf-8")])
+        .output()
+        .expect("tfa runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(
+        stderr.contains("checkpoint.bin") && stderr.contains("network shapes differ"),
+        "{stderr}"
+    );
+    for d in [&source, &tuned, &env] {
+        let _ = std::fs::remove_dir_all(d);
+        let _ = std::fs::remove_file(d);
+    }
+    let _ = std::fs::remove_dir_all(&thesis);
+}

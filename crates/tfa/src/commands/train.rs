@@ -200,8 +200,13 @@ pub struct TrainArgs {
     #[arg(long)]
     pub resume: Option<PathBuf>,
     /// Policy initialisation: random (default) or static-opt (behaviour-cloning warm start).
-    #[arg(long, value_enum, conflicts_with = "resume")]
+    #[arg(long, value_enum, conflicts_with_all = ["resume", "init_from"])]
     pub init: Option<InitKind>,
+    /// Fine-tune: start this new run from the learner of another run (its directory or its
+    /// checkpoint.bin) — networks, optimiser states, observation normaliser — in this run's
+    /// environment and settings, from iteration 0. The networks must have the same shapes.
+    #[arg(long, conflicts_with = "resume")]
+    pub init_from: Option<PathBuf>,
     /// Gait environment file (format of configs/env.toml; default: the training config's
     /// env_config or [environment], else the built-in configs/env.toml). Not with --resume: a run
     /// resumes in the environment it stored.
@@ -586,11 +591,58 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         record_checksums(&mut config)?;
     }
     let mut env = make_env(&config)?;
+    if let Some(source) = &args.init_from {
+        init_from(&config, env.as_mut(), &dir, source)?;
+        return train_env(&config, env, &dir, true);
+    }
     if args.init == Some(InitKind::StaticOpt) {
         warm_start(&config, env.as_mut(), &dir)?;
         return train_env(&config, env, &dir, true);
     }
     train_env(&config, env, &dir, resume)
+}
+
+/// `--init-from`: writes iteration 0 of `dir` from the learner of the run (or checkpoint) at
+/// `source` (`ppo::run::fine_tune_in_dir`) and an `init_from.toml` report naming the source, its
+/// iteration and the checkpoint's SHA-256; PPO then resumes from there.
+fn init_from(
+    config: &TrainConfig,
+    env: &mut dyn VecEnvironment,
+    dir: &Path,
+    source: &Path,
+) -> anyhow::Result<()> {
+    use sha2::Digest;
+    let checkpoint = if source.is_dir() {
+        source.join(CHECKPOINT_FILE)
+    } else {
+        source.to_path_buf()
+    };
+    let bytes = std::fs::read(&checkpoint).with_context(|| {
+        format!(
+            "--init-from {}: reading {} (expected a run directory with a checkpoint.bin, or a checkpoint file)",
+            source.display(),
+            checkpoint.display()
+        )
+    })?;
+    let adopted = ppo::run::fine_tune_in_dir(&config.ppo, env, dir, &checkpoint)
+        .with_context(|| format!("--init-from {}", source.display()))?;
+    let digest: String = sha2::Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    let text = format!(
+        "# tfa train --init-from: this run started from another run's learner (networks, optimiser states,\n# observation normaliser); its iterations count from 0 here.\nsource = {:?}\nsource_iteration = {}\nsource_global_step = {}\nsource_sha256 = \"{digest}\"\n",
+        checkpoint.display().to_string(),
+        adopted.iteration,
+        adopted.global_step
+    );
+    crate::io::write_atomic(&dir.join("init_from.toml"), &text)?;
+    println!(
+        "fine-tuning from {} (iteration {})",
+        checkpoint.display(),
+        adopted.iteration
+    );
+    Ok(())
 }
 
 /// `--init static-opt`: behaviour-clones the fresh policy on the static-optimization dataset
