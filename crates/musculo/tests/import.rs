@@ -4,6 +4,8 @@
 //! the committed `models/tfa_amputee.{urdf,toml}` and `models/gait14dof22musc.{urdf,toml}` must be
 //! byte-identical to a fresh import (regenerate with the command in `models/README.md`).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use musculo::Model;
@@ -668,23 +670,8 @@ fn import_matches_opensim() {
 /// `Constant` translation and rotation (fixed URDF stages).
 #[test]
 fn round_trip_of_rotated_frames_and_other_functions() {
-    use musculo::model::{Function, OffsetFrame};
-    let mut m =
-        Model::from_osim_file(&osim("OS4_gait14dof15musc_2act_LTFP_VR_DynAct.osim")).unwrap();
+    let m = common::rotated_thesis_model();
     let hip = m.joint_index("hip_r").unwrap();
-    m.joints[hip].parent_frame.orientation = [0.3, -0.2, 0.1];
-    m.joints[hip].child_frame = OffsetFrame {
-        translation: [0.01, 0.02, 0.03],
-        orientation: [0.1, 0.2, -0.3],
-    };
-    m.joints[hip].transform.translations[0].function = Function::Constant(0.01);
-    let knee = m.joint_index("knee_r").unwrap();
-    let spline = m.joints[knee].transform.translations[0].function.clone();
-    m.joints[knee].transform.translations[0].function = Function::Multiplier {
-        scale: 2.0,
-        inner: Box::new(spline),
-    };
-    m.joints[knee].transform.rotations[1].function = Function::Constant(0.05);
     let stem = scratch("rotated");
     m.write_files(&stem).unwrap();
     let back = Model::load(&stem).unwrap();

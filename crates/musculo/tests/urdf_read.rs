@@ -2,10 +2,11 @@
 //! with exactly the numbers it had when the URDF was read by the former in-house XML walk, and
 //! malformed URDFs give one-line errors naming the file and the line.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use musculo::Model;
-use musculo::model::{Function, OffsetFrame};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -29,28 +30,6 @@ fn digest(m: &Model) -> u64 {
         .fold(0xcbf2_9ce4_8422_2325, |h, b| {
             (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
         })
-}
-
-/// The rotated-frame variant of `import.rs::round_trip_of_rotated_frames_and_other_functions`
-/// (fixed stages, a child-frame stage, multi-angle orientations through rotation matrices).
-fn rotated() -> Model {
-    let mut m =
-        Model::from_osim_file(&osim("OS4_gait14dof15musc_2act_LTFP_VR_DynAct.osim")).unwrap();
-    let hip = m.joint_index("hip_r").unwrap();
-    m.joints[hip].parent_frame.orientation = [0.3, -0.2, 0.1];
-    m.joints[hip].child_frame = OffsetFrame {
-        translation: [0.01, 0.02, 0.03],
-        orientation: [0.1, 0.2, -0.3],
-    };
-    m.joints[hip].transform.translations[0].function = Function::Constant(0.01);
-    let knee = m.joint_index("knee_r").unwrap();
-    let spline = m.joints[knee].transform.translations[0].function.clone();
-    m.joints[knee].transform.translations[0].function = Function::Multiplier {
-        scale: 2.0,
-        inner: Box::new(spline),
-    };
-    m.joints[knee].transform.rotations[1].function = Function::Constant(0.05);
-    m
 }
 
 /// Digests recorded with the in-house XML reader, before reading moved to `urdf-rs`.
@@ -100,7 +79,7 @@ fn every_loaded_model_is_bit_identical_to_the_former_reader() {
         got.push((f.to_string(), digest(&Model::load(&stem).unwrap())));
     }
     let stem = scratch("rotated");
-    rotated().write_files(&stem).unwrap();
+    common::rotated_thesis_model().write_files(&stem).unwrap();
     got.push(("rotated".into(), digest(&Model::load(&stem).unwrap())));
     for (name, d) in &got {
         println!("(\"{name}\", {d:#018x}),");

@@ -94,3 +94,27 @@ pub fn controls_row(controls: &Table, k: usize, names: &[String]) -> Vec<f64> {
 pub fn shared(model: Model) -> Arc<Model> {
     Arc::new(model)
 }
+
+/// The thesis model with features the reference files do not exercise: rotated parent and child
+/// frames of `hip_r`, a non-zero `Constant` translation (a fixed URDF stage), a `MultiplierFunction`
+/// on a knee translation and a `Constant` knee rotation. `import.rs` round-trips it through the
+/// model files; `urdf_read.rs` pins its digest.
+pub fn rotated_thesis_model() -> Model {
+    use musculo::model::{Function, OffsetFrame};
+    let mut m = thesis_model();
+    let hip = m.joint_index("hip_r").expect("hip_r");
+    m.joints[hip].parent_frame.orientation = [0.3, -0.2, 0.1];
+    m.joints[hip].child_frame = OffsetFrame {
+        translation: [0.01, 0.02, 0.03],
+        orientation: [0.1, 0.2, -0.3],
+    };
+    m.joints[hip].transform.translations[0].function = Function::Constant(0.01);
+    let knee = m.joint_index("knee_r").expect("knee_r");
+    let spline = m.joints[knee].transform.translations[0].function.clone();
+    m.joints[knee].transform.translations[0].function = Function::Multiplier {
+        scale: 2.0,
+        inner: Box::new(spline),
+    };
+    m.joints[knee].transform.rotations[1].function = Function::Constant(0.05);
+    m
+}
