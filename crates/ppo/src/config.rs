@@ -52,6 +52,14 @@ impl OptimizerConfig {
             OptimizerConfig::Adam { lr, .. } | OptimizerConfig::Sgd { lr, .. } => lr,
         }
     }
+
+    /// The same optimiser with learning rate `lr`.
+    pub fn with_lr(mut self, new_lr: f64) -> OptimizerConfig {
+        match &mut self {
+            OptimizerConfig::Adam { lr, .. } | OptimizerConfig::Sgd { lr, .. } => *lr = new_lr,
+        }
+        self
+    }
 }
 
 /// All PPO hyper-parameters (CleanRL `ppo.py` names where they exist).

@@ -187,6 +187,9 @@ pub struct TrainArgs {
     /// Mini-batch size (thesis 512).
     #[arg(long)]
     pub minibatch: Option<usize>,
+    /// Learning rate of the policy optimiser (thesis 1e-3).
+    #[arg(long)]
+    pub lr: Option<f64>,
     /// Base seed.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -278,6 +281,9 @@ fn resolve(args: &TrainArgs) -> anyhow::Result<(TrainConfig, PathBuf, bool)> {
     set!(args.steps, p.num_steps);
     set!(args.minibatch, p.minibatch_size);
     set!(args.seed, p.seed);
+    if let Some(lr) = args.lr {
+        p.policy_optimizer = p.policy_optimizer.with_lr(lr);
+    }
     config
         .ppo
         .validate()
