@@ -746,6 +746,7 @@ mod tests {
         let args = TrainArgs {
             obs: Some(ObsLayout::Reduced),
             categories: Some(7),
+            lr: Some(3e-4),
             out: Some(scratch("flags")),
             ..TrainArgs::default()
         };
@@ -754,6 +755,12 @@ mod tests {
         assert_eq!(
             (c.obs, c.ppo.categories, c.ppo.hidden_width),
             (ObsLayout::Reduced, 7, 228)
+        );
+        // --lr sets the policy optimiser's rate only; the value optimiser keeps its own.
+        assert_eq!(c.ppo.policy_optimizer.lr(), 3e-4);
+        assert_eq!(
+            c.ppo.value_optimizer,
+            TrainConfig::thesis().ppo.value_optimizer
         );
         let bad = TrainArgs {
             categories: Some(30),
