@@ -109,6 +109,12 @@ pub struct ReferenceConfig {
     pub free_penetration: f64,
     /// Gauss–Newton iterations per frame. Default 4.
     pub iterations: usize,
+    /// Repeats of the cycle block planted *before* the output and then dropped. The planting is
+    /// causal and starts from the raw data, so its correction builds up over the first cycle (on
+    /// AB06: a 0.09-rad pelvis list and a 0.1-rad ankle correction missing at frame 0 and reached
+    /// by frame ≈ 40); after one settling repeat frame 0 is the planted periodic state, equal to
+    /// the same phase of every later repeat. 0 keeps the unsettled start. Default 1.
+    pub settle_repeats: usize,
 }
 
 impl Default for ReferenceConfig {
@@ -131,6 +137,7 @@ impl Default for ReferenceConfig {
             translation_weight: 1e-3,
             free_penetration: 0.002,
             iterations: 4,
+            settle_repeats: 1,
         }
     }
 }
@@ -286,8 +293,18 @@ pub fn build_reference(
     }
     let tx = coordinate(model, "pelvis_tx")?;
     let (a, b) = (strikes[0], strikes[strikes.len() - 1]);
-    let repeated = repeat_cycles(&window, a, b, tx, config);
-    let (motion, max_correction) = plant(model, &kinematics, &spheres, &repeated, config);
+    // Plant `settle_repeats` extra blocks in front, then drop them (see `settle_repeats`).
+    let settle = config.settle_repeats * (b - a);
+    let longer = ReferenceConfig {
+        frames: config.frames + settle,
+        ..config.clone()
+    };
+    let repeated = repeat_cycles(&window, a, b, tx, &longer);
+    let (planted, max_correction) = plant(model, &kinematics, &spheres, &repeated, &longer);
+    // The planted advance per repeat differs from the window's (`pelvis_tx` absorbs the foot
+    // placement): start where the unsettled output starts.
+    let advance = planted.frame(settle)[tx] - planted.frame(0)[tx];
+    let motion = drop_leading_frames(&planted, settle, tx, advance, config.control_dt);
     let period = (b - a) as f64 * config.control_dt;
     let cycles = CycleBlock {
         // Rounded to µs: the frame times are sums of `control_dt` steps.
@@ -306,6 +323,27 @@ pub fn build_reference(
         cycles,
         max_correction,
     })
+}
+
+/// `motion` without its first `count` frames, times restarting at 0 and coordinate `tx` moved back by
+/// `advance`, times `k · dt`; speeds kept (central differences
+/// at the new first frame, since it had neighbours).
+fn drop_leading_frames(motion: &Motion, count: usize, tx: usize, advance: f64, dt: f64) -> Motion {
+    let n = motion.n_coordinates();
+    let mut values = motion.values[count * n..].to_vec();
+    for frame in values.chunks_mut(n) {
+        frame[tx] -= advance;
+    }
+    Motion {
+        time: (0..motion.n_frames() - count)
+            .map(|k| k as f64 * dt)
+            .collect(),
+        coordinates: motion.coordinates.clone(),
+        values,
+        speeds: motion.speeds.as_ref().map(|v| v[count * n..].to_vec()),
+        defaulted: motion.defaulted.clone(),
+        ignored_columns: motion.ignored_columns.clone(),
+    }
 }
 
 fn coordinate(model: &Model, name: &str) -> Result<usize, ReferenceError> {
@@ -951,6 +989,23 @@ mod tests {
         assert!(before > 0.05 && after < 0.02, "slip {before} → {after} m/s");
         let tx = model.coordinate_index("pelvis_tx").unwrap();
         let m = &reference.motion;
+        // Settled start: frame 0 is the phase of frame `period` (every coordinate but pelvis_tx);
+        // unsettled, the planting's correction is missing at frame 0 (a 0.09-rad pelvis list).
+        let period = (reference.cycles.period / config.control_dt).round() as usize;
+        let start_gap = |m: &Motion| {
+            (0..m.n_coordinates())
+                .filter(|&c| c != tx)
+                .map(|c| (m.frame(0)[c] - m.frame(period)[c]).abs())
+                .fold(0.0, f64::max)
+        };
+        assert!(start_gap(m) < 0.01, "settled start off by {}", start_gap(m));
+        let unsettled = ReferenceConfig {
+            settle_repeats: 0,
+            ..config.clone()
+        };
+        let raw = build_reference(&model, &source, &unsettled).unwrap();
+        assert!(start_gap(&raw.motion) > 0.05, "{}", start_gap(&raw.motion));
+        assert!((m.frame(0)[tx] - raw.motion.frame(0)[tx]).abs() < 1e-9);
         // pelvis_tx keeps increasing over every 0.1 s (within a few frames it may pause: see the
         // module doc's limitation).
         assert!((10..m.n_frames()).all(|f| m.frame(f)[tx] > m.frame(f - 10)[tx] + 0.02));
