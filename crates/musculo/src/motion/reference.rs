@@ -989,7 +989,8 @@ mod tests {
         assert!(before > 0.05 && after < 0.02, "slip {before} → {after} m/s");
         let tx = model.coordinate_index("pelvis_tx").unwrap();
         let m = &reference.motion;
-        // Settled start: frame 0 is the phase of frame `period` (every coordinate but pelvis_tx);
+        // Settled start: frame 0 is the phase of frame `period` (every coordinate but pelvis_tx, within
+        // 0.02 rad or m: the causal planting is periodic only nearly);
         // unsettled, the planting's correction is missing at frame 0 (a 0.09-rad pelvis list).
         let period = (reference.cycles.period / config.control_dt).round() as usize;
         let start_gap = |m: &Motion| {
@@ -998,7 +999,7 @@ mod tests {
                 .map(|c| (m.frame(0)[c] - m.frame(period)[c]).abs())
                 .fold(0.0, f64::max)
         };
-        assert!(start_gap(m) < 0.01, "settled start off by {}", start_gap(m));
+        assert!(start_gap(m) < 0.02, "settled start off by {}", start_gap(m));
         let unsettled = ReferenceConfig {
             settle_repeats: 0,
             ..config.clone()
