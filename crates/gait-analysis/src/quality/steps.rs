@@ -64,9 +64,12 @@ impl StepStats {
         };
         let mut steps: Vec<(f64, Side)> = Vec::new();
         for (side, stances) in [(Side::Right, right), (Side::Left, left)] {
-            for s in stances {
+            for (i, s) in stances.iter().enumerate() {
                 let start = s.heel_strike_s.max(t_first);
-                let end = s.toe_off_s.unwrap_or(t_last).min(t_last);
+                // A stance without a detected toe-off lasts until the foot's next heel strike (or
+                // the record's end), so stances never overlap and the share stays ≤ 1.
+                let next = stances.get(i + 1).map_or(t_last, |n| n.heel_strike_s);
+                let end = s.toe_off_s.unwrap_or(next).min(next).min(t_last);
                 stats.stance_s[index(side)] += (end - start).max(0.0);
                 if s.heel_strike_observed {
                     stats.steps[index(side)] += 1;
@@ -155,6 +158,19 @@ mod tests {
             heel_strike_observed: true,
             toe_off_s: Some(to),
         }
+    }
+
+    #[test]
+    fn a_stance_without_toe_off_ends_at_the_next_heel_strike() {
+        let open = Stance {
+            heel_strike_s: 0.0,
+            heel_strike_observed: true,
+            toe_off_s: None,
+        };
+        let w = StepStats::of_record(0.0, 2.0, &[open, stance(1.0, 1.5)], &[], 0.05);
+        // 0–1 s (until the next strike) + 1–1.5 s of 2 s; counting the open stance to the record's
+        // end would give 2.5 / 2.
+        assert!((w.stance_share(Side::Right).unwrap() - 0.75).abs() < 1e-12);
     }
 
     #[test]
