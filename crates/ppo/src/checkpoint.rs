@@ -106,25 +106,11 @@ impl Trainer {
         let progress = a.u64s("ppo.progress", Some(2))?;
         (t.iteration, t.global_step) = (progress[0], progress[1]);
 
-        let policy = Mlp::load_from(&a, "policy")?;
-        let value = Mlp::load_from(&a, "value")?;
-        if !same_shapes(&policy, &t.policy.policy.net) || !same_shapes(&value, &t.value.net) {
-            return Err(a
-                .error("network shapes do not match the configuration and environment".into())
-                .into());
-        }
-        t.policy.policy.net = policy;
-        t.value.net = value;
-        if let ActionHead::Gaussian { log_std } = &mut t.policy.policy.head {
-            *log_std = a.matrix_shaped("policy.log_std", 1, log_std.cols())?;
-        }
-        t.policy.opt.load_state_from(&a, "policy_opt")?;
-        t.value.opt.load_state_from(&a, "value_opt")?;
-
         let d = env.obs_dim();
-        t.obs_norm.mean = a.f64s("obs_norm.mean", Some(d))?;
-        t.obs_norm.var = a.f64s("obs_norm.var", Some(d))?;
-        t.obs_norm.count = a.f64s("obs_norm.count", Some(1))?[0];
+        t.load_learner(
+            &a,
+            "network shapes do not match the configuration and environment".into(),
+        )?;
 
         let n = env.num_envs();
         match a.contains("env.snapshot") {
@@ -141,6 +127,30 @@ impl Trainer {
             }
         }
         Ok(t)
+    }
+}
+
+impl Trainer {
+    /// Replaces the learner — networks, Gaussian log-std, optimiser states, observation normaliser —
+    /// with the archive's; `shapes` is the error when the networks' shapes differ from this trainer's.
+    fn load_learner(&mut self, a: &Archive, shapes: String) -> Result<(), PpoError> {
+        let policy = Mlp::load_from(a, "policy")?;
+        let value = Mlp::load_from(a, "value")?;
+        if !same_shapes(&policy, &self.policy.policy.net) || !same_shapes(&value, &self.value.net) {
+            return Err(a.error(shapes).into());
+        }
+        self.policy.policy.net = policy;
+        self.value.net = value;
+        if let ActionHead::Gaussian { log_std } = &mut self.policy.policy.head {
+            *log_std = a.matrix_shaped("policy.log_std", 1, log_std.cols())?;
+        }
+        self.policy.opt.load_state_from(a, "policy_opt")?;
+        self.value.opt.load_state_from(a, "value_opt")?;
+        let d = self.obs_dim;
+        self.obs_norm.mean = a.f64s("obs_norm.mean", Some(d))?;
+        self.obs_norm.var = a.f64s("obs_norm.var", Some(d))?;
+        self.obs_norm.count = a.f64s("obs_norm.count", Some(1))?[0];
+        Ok(())
     }
 }
 
@@ -176,30 +186,14 @@ impl Trainer {
                 ))
                 .into());
         }
-        let policy = Mlp::load_from(&a, "policy")?;
-        let value = Mlp::load_from(&a, "value")?;
-        if !same_shapes(&policy, &t.policy.policy.net) || !same_shapes(&value, &t.value.net) {
-            return Err(a
-                .error(format!(
-                    "network shapes differ from this run's ({} inputs, {} hidden layers of {}, {} categories): fine-tuning keeps the networks",
-                    env.obs_dim(),
-                    t.config.hidden_layers,
-                    t.config.hidden_width,
-                    t.config.categories
-                ))
-                .into());
-        }
-        t.policy.policy.net = policy;
-        t.value.net = value;
-        if let ActionHead::Gaussian { log_std } = &mut t.policy.policy.head {
-            *log_std = a.matrix_shaped("policy.log_std", 1, log_std.cols())?;
-        }
-        t.policy.opt.load_state_from(&a, "policy_opt")?;
-        t.value.opt.load_state_from(&a, "value_opt")?;
-        let d = env.obs_dim();
-        t.obs_norm.mean = a.f64s("obs_norm.mean", Some(d))?;
-        t.obs_norm.var = a.f64s("obs_norm.var", Some(d))?;
-        t.obs_norm.count = a.f64s("obs_norm.count", Some(1))?[0];
+        let shapes = format!(
+            "network shapes differ from this run's ({} inputs, {} hidden layers of {}, {} categories): fine-tuning keeps the networks",
+            env.obs_dim(),
+            t.config.hidden_layers,
+            t.config.hidden_width,
+            t.config.categories
+        );
+        t.load_learner(&a, shapes)?;
         let progress = a.u64s("ppo.progress", Some(2))?;
         Ok((
             t,

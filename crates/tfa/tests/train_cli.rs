@@ -14,9 +14,19 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-/// Runs `tfa train` with tiny sizes from the repository root.
+/// Runs `tfa train` with tiny sizes from the repository root; it must succeed.
 fn train(args: &[&str]) {
-    let output = Command::new(env!("CARGO_BIN_EXE_tfa"))
+    let output = train_output(args);
+    assert!(
+        output.status.success(),
+        "tfa train failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+/// The output of `tfa train` with tiny sizes, run from the repository root.
+fn train_output(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_tfa"))
         .current_dir(repo())
         .args([
             "train",
@@ -32,12 +42,7 @@ fn train(args: &[&str]) {
         .args(["--checkpoint-every", "1"])
         .args(args)
         .output()
-        .expect("tfa runs");
-    assert!(
-        output.status.success(),
-        "tfa train failed: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+        .expect("tfa runs")
 }
 
 /// Metric rows without the wall-clock columns (`charts/SPS`, `time/*`).
@@ -249,21 +254,14 @@ fn init_from_fine_tunes_another_run_in_a_new_environment() {
     assert!(config.contains("first_frame_share = 0.5"), "{config}");
 
     let thesis = scratch("fine-thesis");
-    let output = Command::new(env!("CARGO_BIN_EXE_tfa"))
-        .current_dir(repo())
-        .args([
-            "train",
-            "--workers",
-            "2",
-            "--steps",
-            "24",
-            "--minibatch",
-            "24",
-        ])
-        .args(["--hidden", "16", "--iterations", "1", "--init-from", s])
-        .args(["--out", thesis.to_str().expect("utf-8")])
-        .output()
-        .expect("tfa runs");
+    let output = train_output(&[
+        "--iterations",
+        "1",
+        "--init-from",
+        s,
+        "--out",
+        thesis.to_str().expect("utf-8"),
+    ]);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(!output.status.success());
     assert!(
