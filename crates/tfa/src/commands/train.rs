@@ -617,13 +617,12 @@ fn init_from(
     dir: &Path,
     source: &Path,
 ) -> anyhow::Result<()> {
-    use sha2::Digest;
     let checkpoint = if source.is_dir() {
         source.join(CHECKPOINT_FILE)
     } else {
         source.to_path_buf()
     };
-    let bytes = std::fs::read(&checkpoint).with_context(|| {
+    let digest = crate::run_env::file_checksum(&checkpoint).with_context(|| {
         format!(
             "--init-from {}: reading {} (expected a run directory with a checkpoint.bin, or a checkpoint file)",
             source.display(),
@@ -632,10 +631,7 @@ fn init_from(
     })?;
     let adopted = ppo::run::fine_tune_in_dir(&config.ppo, env, dir, &checkpoint)
         .with_context(|| format!("--init-from {}", source.display()))?;
-    let digest: String = sha2::Sha256::digest(&bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
+    let digest = digest.trim_start_matches("sha256:");
     let text = format!(
         "# tfa train --init-from: this run started from another run's learner (networks, optimiser states,\n# observation normaliser); its iterations count from 0 here.\nsource = {:?}\nsource_iteration = {}\nsource_global_step = {}\nsource_sha256 = \"{digest}\"\n",
         checkpoint.display().to_string(),
