@@ -286,6 +286,8 @@ fn bad_input_is_a_one_line_error() {
         "train",
         "--config",
         "configs/walk.toml",
+        "--fine-tune-iterations",
+        "0",
         "--out",
         walk.to_str().unwrap(),
         "--workers",

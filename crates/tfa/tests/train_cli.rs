@@ -211,6 +211,8 @@ fn init_from_fine_tunes_another_run_in_a_new_environment() {
     train(&[
         "--config",
         "configs/walk.toml",
+        "--fine-tune-iterations",
+        "0",
         "--iterations",
         "2",
         "--out",
@@ -239,6 +241,8 @@ fn init_from_fine_tunes_another_run_in_a_new_environment() {
         env.to_str().expect("utf-8"),
         "--init-from",
         s,
+        "--fine-tune-iterations",
+        "0",
         "--iterations",
         "1",
         "--out",
@@ -273,4 +277,68 @@ fn init_from_fine_tunes_another_run_in_a_new_environment() {
         let _ = std::fs::remove_file(d);
     }
     let _ = std::fs::remove_dir_all(&thesis);
+}
+
+/// `configs/walk.toml` trains its two stages in one command: the first in `--out`, then the
+/// `[fine_tune]` stage in `<out>/fine-tune` from the first stage's final learner, in the
+/// fine-tuning environment at its learning rate. `--resume <out>` resumes a stopped stage 2 (here:
+/// one removed after its start, as a kill before its configuration was written leaves it) and
+/// refuses to extend a first stage already tuned; the stage is extended in its own folder.
+#[test]
+fn walking_configuration_trains_both_stages_in_one_command() {
+    let run = scratch("two-stage");
+    let r = run.to_str().expect("utf-8");
+    train(&[
+        "--config",
+        "configs/walk.toml",
+        "--iterations",
+        "2",
+        "--fine-tune-iterations",
+        "1",
+        "--out",
+        r,
+    ]);
+    let stage = run.join("fine-tune");
+    assert_eq!(deterministic_metrics(&run).len(), 2);
+    assert_eq!(deterministic_metrics(&stage).len(), 1);
+    let report = std::fs::read_to_string(stage.join("init_from.toml")).expect("init_from.toml");
+    assert!(report.contains("source_iteration = 2"), "{report}");
+    let first = std::fs::read_to_string(run.join("config.toml")).expect("config");
+    assert!(
+        first.contains("[fine_tune]") && first.contains("max_pose_error = 0.5"),
+        "{first}"
+    );
+    let tuned = std::fs::read_to_string(stage.join("config.toml")).expect("stage config");
+    assert!(
+        !tuned.contains("[fine_tune]")
+            && tuned.contains("first_frame_share = 0.3")
+            && tuned.contains("max_pose_error = 0.8")
+            && tuned.contains("lr = 0.0003")
+            && tuned.contains("walk_finetune_env.toml"),
+        "{tuned}"
+    );
+    let one_stage = deterministic_metrics(&stage);
+
+    // A stage stopped before its configuration was written starts over — from the first stage,
+    // identically (same seed).
+    std::fs::remove_file(stage.join("config.toml")).expect("remove");
+    train(&["--resume", r]);
+    assert_eq!(deterministic_metrics(&stage), one_stage);
+
+    let output = train_output(&["--resume", r, "--iterations", "3"]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !output.status.success()
+            && stderr.contains("fine-tuning stage")
+            && !stderr.trim().contains('\n'),
+        "{stderr}"
+    );
+    train(&[
+        "--resume",
+        stage.to_str().expect("utf-8"),
+        "--iterations",
+        "2",
+    ]);
+    assert_eq!(deterministic_metrics(&stage).len(), 2);
+    let _ = std::fs::remove_dir_all(&run);
 }

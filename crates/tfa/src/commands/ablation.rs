@@ -9,7 +9,8 @@
 //! - steps: observed heel strikes right/left; step imbalance |R − L| / max(R, L);
 //! - TS: mean trend symmetry of the model's mean cycles against the imitation's (Table 4.7 rows,
 //!   both legs; 0 = same shape — shape only, see `gait_analysis::quality`);
-//! - training wall time: Σ `time/iteration_s` of the run's `metrics.csv`, s.
+//! - training wall time: Σ `time/iteration_s` of the run's `metrics.csv` (and of its fine-tuning
+//!   stage's, when it has one), s.
 
 use std::path::Path;
 
@@ -17,6 +18,7 @@ use gait_analysis::{Joint, Side};
 use ppo::run::{METRICS_FILE, read_metrics};
 
 use super::eval::{EvalOutcome, Stats};
+use super::train::{FINE_TUNE_DIR, TrainConfig};
 
 /// Gait-quality and cost figures of one grid point (`None`: not measurable, e.g. no loaded sample,
 /// no complete cycle, no reference).
@@ -53,12 +55,23 @@ pub const MD_COLUMNS: [&str; 7] = [
 ];
 
 impl QualityColumns {
-    /// The figures of an evaluation `o` of the run in `run_dir` trained for `iterations`.
-    pub fn of(o: &EvalOutcome, run_dir: &Path, iterations: u64) -> QualityColumns {
-        let mut c = QualityColumns {
-            train_wall_s: read_metrics(&run_dir.join(METRICS_FILE), iterations)
+    /// The figures of an evaluation `o` of the run in `run_dir` trained with `config` (its
+    /// fine-tuning stage, if any, in `run_dir/fine-tune`).
+    pub fn of(o: &EvalOutcome, run_dir: &Path, config: &TrainConfig) -> QualityColumns {
+        let wall = |dir: &Path, iterations: usize| {
+            read_metrics(&dir.join(METRICS_FILE), iterations as u64)
                 .ok()
-                .map(|rows| rows.iter().map(|m| m.iteration_seconds()).sum()),
+                .map(|rows| rows.iter().map(|m| m.iteration_seconds()).sum::<f64>())
+        };
+        let first = wall(run_dir, config.ppo.iterations);
+        let train_wall_s = match &config.fine_tune {
+            Some(stage) => first
+                .zip(wall(&run_dir.join(FINE_TUNE_DIR), stage.iterations))
+                .map(|(a, b)| a + b),
+            None => first,
+        };
+        let mut c = QualityColumns {
+            train_wall_s,
             ..QualityColumns::default()
         };
         if let Some(q) = &o.quality {

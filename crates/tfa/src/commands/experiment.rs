@@ -381,7 +381,7 @@ fn ensure_trained(
             true => checkpoint_progress(&checkpoint)?.0,
             false => 0,
         };
-        if done >= target {
+        if done >= target && fine_tune_done(&point.config, dir)? {
             return Ok(TrainStatus::Done);
         }
         // Resuming checks the stored checksums of the model and imitation files.
@@ -395,6 +395,15 @@ fn ensure_trained(
     }
     super::train::train_new(point.config.clone(), dir)?;
     Ok(TrainStatus::Trained)
+}
+
+/// Whether the point's `[fine_tune]` stage (if it has one) has reached its iteration count.
+fn fine_tune_done(config: &TrainConfig, dir: &Path) -> anyhow::Result<bool> {
+    let Some(stage) = &config.fine_tune else {
+        return Ok(true);
+    };
+    let checkpoint = dir.join(super::train::FINE_TUNE_DIR).join(CHECKPOINT_FILE);
+    Ok(checkpoint.is_file() && checkpoint_progress(&checkpoint)?.0 >= stage.iterations as u64)
 }
 
 /// What must agree between a point and the run in its folder: everything but the iteration count
@@ -469,7 +478,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             run_dir.display()
         );
         let outcome = evaluate(&EvalArgs {
-            run: run_dir,
+            run: super::train::final_stage_dir(&point.config, &run_dir),
             episodes: spec.eval.episodes,
             deterministic: spec.eval.deterministic,
             seed: spec.eval.seed,
@@ -555,7 +564,7 @@ fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Resul
     for (p, o) in outcomes {
         let c = &p.config;
         let (lr, mi) = mean_rmses(o);
-        let quality = QualityColumns::of(o, &dir.join(&p.name), c.ppo.iterations as u64);
+        let quality = QualityColumns::of(o, &dir.join(&p.name), c);
         seed_rows.push(SeedRow {
             point: &p.name,
             length: o.lengths.mean,

@@ -92,6 +92,79 @@ pub struct TrainConfig {
     /// `tfa train`; ignored when a run's config starts a new run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub environment_inputs: Option<EnvInputs>,
+    /// A fine-tuning stage trained after this run's iterations, in `<out>/fine-tune`
+    /// ([`FINE_TUNE_DIR`]): it starts from this run's final learner (as `--init-from`), in its own
+    /// environment, with its own policy learning rate and iteration count.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fine_tune: Option<FineTune>,
+}
+
+/// Folder of a run's fine-tuning stage, inside the run's folder.
+pub const FINE_TUNE_DIR: &str = "fine-tune";
+
+/// The folder holding the final policy of a run in `dir` with configuration `config`: its
+/// fine-tuning stage's when it has one, else `dir`.
+pub fn final_stage_dir(config: &TrainConfig, dir: &Path) -> PathBuf {
+    match config.fine_tune {
+        Some(_) => dir.join(FINE_TUNE_DIR),
+        None => dir.to_path_buf(),
+    }
+}
+
+/// The `[fine_tune]` table of a training configuration: a second stage, trained in
+/// `<out>/fine-tune` from the first stage's final learner (networks, optimiser states,
+/// normaliser). Everything not named here (PPO settings, seed, observation) is the first stage's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FineTune {
+    /// The stage's gait environment file (format of `configs/env.toml`); the stage's run stores the
+    /// resolved environment with the checksums of its files.
+    pub env_config: PathBuf,
+    /// Learning rate of the policy optimiser in the stage (the value optimiser keeps its own).
+    pub lr: f64,
+    /// PPO iterations of the stage, 1 to 10 000 000.
+    pub iterations: usize,
+}
+
+impl FineTune {
+    /// Checks the stage's values and reads its environment file (so a bad one fails before the
+    /// first stage trains); errors name `file`, the field and what was expected.
+    pub fn validate(&self, file: &Path) -> anyhow::Result<()> {
+        if !(self.lr.is_finite() && self.lr > 0.0 && self.lr <= 1.0) {
+            bail!(
+                "{}: [fine_tune] 'lr': {} not in (0, 1]",
+                file.display(),
+                self.lr
+            );
+        }
+        if !(1..=10_000_000).contains(&self.iterations) {
+            bail!(
+                "{}: [fine_tune] 'iterations': {} not in 1..=10000000",
+                file.display(),
+                self.iterations
+            );
+        }
+        gait_env::EnvConfig::from_file(&self.env_config).with_context(|| {
+            format!(
+                "{}: [fine_tune] 'env_config' {}",
+                file.display(),
+                self.env_config.display()
+            )
+        })?;
+        Ok(())
+    }
+
+    /// The stage's training configuration: `first`'s with this environment, learning rate and
+    /// iteration count, and no further stage.
+    pub fn stage_config(&self, first: &TrainConfig) -> TrainConfig {
+        let mut c = first.clone();
+        c.fine_tune = None;
+        (c.env_config, c.environment, c.environment_inputs) =
+            (Some(self.env_config.clone()), None, None);
+        c.ppo.iterations = self.iterations;
+        c.ppo.policy_optimizer = c.ppo.policy_optimizer.with_lr(self.lr);
+        c
+    }
 }
 
 impl TrainConfig {
@@ -125,6 +198,16 @@ impl TrainConfig {
         }
         if let Some(env) = &config.environment {
             env.validate(path)?;
+        }
+        if let Some(stage) = &config.fine_tune {
+            if config.env != EnvKind::Gait {
+                bail!(
+                    "{}: [fine_tune] needs the gait environment (env = {:?})",
+                    path.display(),
+                    config.env
+                );
+            }
+            stage.validate(path)?;
         }
         Ok(config)
     }
@@ -215,6 +298,10 @@ pub struct TrainArgs {
     /// resumes in the environment it stored.
     #[arg(long, conflicts_with = "resume")]
     pub env_config: Option<PathBuf>,
+    /// Iterations of the configuration's [fine_tune] stage (0: train without it). New runs only;
+    /// extend a stage with `tfa train --resume <out>/fine-tune --iterations N`.
+    #[arg(long, conflicts_with = "resume", value_parser = crate::io::count::<0, 10_000_000>)]
+    pub fine_tune_iterations: Option<usize>,
     /// With --resume: go on although the model or imitation file changed since training.
     #[arg(long)]
     pub allow_changed_inputs: bool,
@@ -283,6 +370,14 @@ fn resolve(args: &TrainArgs) -> anyhow::Result<(TrainConfig, PathBuf, bool)> {
     set!(args.seed, p.seed);
     if let Some(lr) = args.lr {
         p.policy_optimizer = p.policy_optimizer.with_lr(lr);
+    }
+    match (args.fine_tune_iterations, &mut config.fine_tune) {
+        (Some(0), stage) => *stage = None,
+        (Some(n), Some(stage)) => stage.iterations = n,
+        (Some(_), None) => bail!(
+            "--fine-tune-iterations: the configuration has no [fine_tune] stage (configs/walk.toml has one)"
+        ),
+        (None, _) => {}
     }
     config
         .ppo
@@ -555,7 +650,11 @@ pub fn train_new(mut config: TrainConfig, dir: &Path) -> anyhow::Result<()> {
     resolve_environment(&mut config, None)?;
     record_checksums(&mut config)?;
     let env = make_env(&config)?;
-    train_env(&config, env, dir, false)
+    train_env(&config, env, dir, false)?;
+    match &config.fine_tune {
+        Some(stage) => fine_tune_stage(&config, dir, stage, false),
+        None => Ok(()),
+    }
 }
 
 /// One plain progress line (stderr not a terminal): `iteration i/n`, the bar's figures, elapsed
@@ -596,16 +695,99 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
     if !resume {
         record_checksums(&mut config)?;
     }
+    if let Some(stage) = &config.fine_tune {
+        refuse_extending_a_tuned_run(&config, &dir, stage)?;
+    }
     let mut env = make_env(&config)?;
     if let Some(source) = &args.init_from {
         init_from(&config, env.as_mut(), &dir, source)?;
-        return train_env(&config, env, &dir, true);
-    }
-    if args.init == Some(InitKind::StaticOpt) {
+        train_env(&config, env, &dir, true)?;
+    } else if args.init == Some(InitKind::StaticOpt) {
         warm_start(&config, env.as_mut(), &dir)?;
-        return train_env(&config, env, &dir, true);
+        train_env(&config, env, &dir, true)?;
+    } else {
+        train_env(&config, env, &dir, resume)?;
     }
-    train_env(&config, env, &dir, resume)
+    match &config.fine_tune {
+        Some(stage) => fine_tune_stage(&config, &dir, stage, args.allow_changed_inputs),
+        None => Ok(()),
+    }
+}
+
+/// Refuses to extend (`--resume --iterations`) the first stage of a run whose fine-tuning stage
+/// has already started from the first stage's end.
+fn refuse_extending_a_tuned_run(
+    config: &TrainConfig,
+    dir: &Path,
+    stage: &FineTune,
+) -> anyhow::Result<()> {
+    let tuned = dir.join(FINE_TUNE_DIR).join("init_from.toml");
+    let checkpoint = dir.join(CHECKPOINT_FILE);
+    if !tuned.is_file() || !checkpoint.is_file() {
+        return Ok(());
+    }
+    let (done, _) = ppo::inference::checkpoint_progress(&checkpoint)?;
+    if (config.ppo.iterations as u64) > done {
+        bail!(
+            "{}: its fine-tuning stage ({}) started from iteration {done}; extending the first stage to {} would not change it (train a new run, or extend the stage with `tfa train --resume {} --iterations N`, N > {})",
+            dir.display(),
+            dir.join(FINE_TUNE_DIR).display(),
+            config.ppo.iterations,
+            dir.join(FINE_TUNE_DIR).display(),
+            stage.iterations
+        );
+    }
+    Ok(())
+}
+
+/// The `[fine_tune]` stage of the run in `dir` (its first stage trained): resumed when
+/// `dir/fine-tune` holds its configuration and checkpoint, otherwise started from the first
+/// stage's checkpoint (`--init-from dir`; the leftovers of a start stopped before its
+/// configuration was written are replaced).
+fn fine_tune_stage(
+    first: &TrainConfig,
+    dir: &Path,
+    stage: &FineTune,
+    allow_changed_inputs: bool,
+) -> anyhow::Result<()> {
+    let stage_dir = dir.join(FINE_TUNE_DIR);
+    if stage_dir.join(CONFIG_FILE).is_file() && stage_dir.join(CHECKPOINT_FILE).is_file() {
+        println!("fine-tuning stage: resuming {}", stage_dir.display());
+        return run(TrainArgs {
+            resume: Some(stage_dir),
+            allow_changed_inputs,
+            ..TrainArgs::default()
+        });
+    }
+    for leftover in [CHECKPOINT_FILE, ppo::run::METRICS_FILE, "init_from.toml"] {
+        let path = stage_dir.join(leftover);
+        if path.is_file() {
+            std::fs::remove_file(&path).with_context(|| format!("removing {}", path.display()))?;
+        }
+    }
+    let mut config = stage.stage_config(first);
+    config
+        .ppo
+        .validate()
+        .context("invalid fine-tuning configuration")?;
+    resolve_environment(&mut config, None)?;
+    record_checksums(&mut config)?;
+    println!(
+        "fine-tuning stage: {} iterations at policy learning rate {} in {} ({})",
+        stage.iterations,
+        stage.lr,
+        stage.env_config.display(),
+        stage_dir.display()
+    );
+    let mut env = make_env(&config)?;
+    init_from(&config, env.as_mut(), &stage_dir, dir)?;
+    train_env(&config, env, &stage_dir, true)?;
+    println!(
+        "the fine-tuned policy: {} (tfa eval --run {})",
+        stage_dir.display(),
+        stage_dir.display()
+    );
+    Ok(())
 }
 
 /// `--init-from`: writes iteration 0 of `dir` from the learner of the run (or checkpoint) at
@@ -832,6 +1014,48 @@ mod tests {
         );
         assert!(err.contains("--env/--obs differ"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn walking_config_has_a_fine_tuning_stage_and_bad_stages_are_named() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let text = std::fs::read_to_string(root.join("configs/walk.toml")).unwrap();
+        let config: TrainConfig = toml::from_str(&text).unwrap();
+        let stage = config.fine_tune.clone().expect("[fine_tune]");
+        assert_eq!((stage.lr, stage.iterations), (3e-4, 400));
+        let tuned = stage.stage_config(&config);
+        assert_eq!(tuned.ppo.policy_optimizer.lr(), 3e-4);
+        assert_eq!(tuned.ppo.value_optimizer, config.ppo.value_optimizer);
+        assert_eq!(
+            (tuned.ppo.iterations, tuned.ppo.seed),
+            (400, config.ppo.seed)
+        );
+        assert!(tuned.fine_tune.is_none() && tuned.environment.is_none());
+        let file = Path::new("walk.toml");
+        let bad = FineTune {
+            lr: 0.0,
+            ..stage.clone()
+        };
+        let e = format!("{:#}", bad.validate(file).unwrap_err());
+        assert!(
+            e.contains("walk.toml: [fine_tune] 'lr': 0 not in (0, 1]"),
+            "{e}"
+        );
+        let bad = FineTune {
+            iterations: 0,
+            ..stage.clone()
+        };
+        let e = format!("{:#}", bad.validate(file).unwrap_err());
+        assert!(e.contains("'iterations': 0 not in"), "{e}");
+        let bad = FineTune {
+            env_config: PathBuf::from("missing_env.toml"),
+            ..stage
+        };
+        let e = format!("{:#}", bad.validate(file).unwrap_err());
+        assert!(
+            e.contains("[fine_tune] 'env_config' missing_env.toml") && !e.contains('\n'),
+            "{e}"
+        );
     }
 
     #[test]
