@@ -106,6 +106,15 @@ pub struct EpisodeConfig {
     /// reference's pace. Absent = off (thesis).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_pelvis_position_error: Option<f64>,
+    /// Early termination on a repeated step: the episode is terminated when one foot strikes the
+    /// ground twice without a strike of the other foot between them (steps detected online as the
+    /// GRF event detector does offline, [`crate::step_watch`]). Absent = off (thesis).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub terminate_on_repeated_step: bool,
+}
+
+fn is_false(value: &bool) -> bool {
+    !*value
 }
 
 impl EpisodeConfig {
@@ -194,6 +203,7 @@ impl EnvConfig {
         e.max_pelvis_height_error = None;
         e.max_pelvis_tilt_error = None;
         e.max_pelvis_position_error = None;
+        e.terminate_on_repeated_step = false;
         c.reward.slip_weight = 0.0;
         c.reward.end_effector_weight = 0.0;
         c

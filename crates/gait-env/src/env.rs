@@ -9,7 +9,8 @@
 //! 4. Reward terms against the imitation frame of this step ([`crate::reward`]).
 //! 5. Status: **terminated** if the state is non-finite, the pelvis height is below
 //!    `min_pelvis_height`, or (early termination, when configured) the pose strays from the imitation
-//!    frame of the step ([`TerminationReason::PoseError`]); else **truncated** when the step limit
+//!    frame of the step ([`TerminationReason::PoseError`]) or a foot steps twice in a row
+//!    ([`TerminationReason::RepeatedStep`]); else **truncated** when the step limit
 //!    (`max_episode_steps`, or the last imitation frame) is reached; else running. Termination wins
 //!    when both hold.
 //!
@@ -36,6 +37,7 @@ use crate::predictor::MusclePredictor;
 use crate::reward::{
     RewardInput, RewardTerms, mean_loaded_slip, reward_terms, slip_load_threshold,
 };
+use crate::step_watch::StepWatch;
 
 /// Loads a model: an `.osim` file, or the stem of `<stem>.urdf` + `<stem>.toml`.
 pub fn load_model(path: &Path) -> Result<Model, EnvError> {
@@ -65,6 +67,12 @@ pub enum TerminationReason {
         /// Horizontal distance of (`pelvis_tx`, `pelvis_tz`) from the aligned reference (m).
         pelvis_position_error: f64,
     },
+    /// Early termination: a foot struck the ground twice without a strike of the other foot between
+    /// them (`episode.terminate_on_repeated_step`, [`crate::step_watch`]).
+    RepeatedStep {
+        /// The foot (index into the plan's feet, i.e. the model's HuntCrossleyForces).
+        foot: usize,
+    },
 }
 
 /// The status of an environment after a step.
@@ -85,7 +93,7 @@ impl EpisodeStatus {
     }
 
     /// A short label (`running`, `terminated:pelvis_too_low`, `terminated:non_finite`,
-    /// `terminated:pose_error`, `truncated`).
+    /// `terminated:pose_error`, `terminated:repeated_step`, `truncated`).
     pub fn label(self) -> &'static str {
         match self {
             EpisodeStatus::Running => "running",
@@ -95,6 +103,9 @@ impl EpisodeStatus {
             EpisodeStatus::Terminated(TerminationReason::NonFinite) => "terminated:non_finite",
             EpisodeStatus::Terminated(TerminationReason::PoseError { .. }) => {
                 "terminated:pose_error"
+            }
+            EpisodeStatus::Terminated(TerminationReason::RepeatedStep { .. }) => {
+                "terminated:repeated_step"
             }
             EpisodeStatus::Truncated => "truncated",
         }
@@ -464,6 +475,10 @@ pub struct EnvSnapshot {
     pub episode_return: f64,
     /// Whether the episode has ended.
     pub needs_reset: bool,
+    /// The repeated-step detector (empty unless `episode.terminate_on_repeated_step`; absent in
+    /// snapshots from before it existed).
+    #[serde(default)]
+    pub step_watch: StepWatch,
 }
 
 /// One environment.
@@ -481,6 +496,7 @@ pub struct GaitEnv {
     limit: usize,
     episode_return: f64,
     needs_reset: bool,
+    step_watch: StepWatch,
     obs: Vec<f32>,
     controls: Vec<f64>,
     applied: Vec<f64>,
@@ -508,6 +524,7 @@ impl GaitEnv {
             limit: 0,
             episode_return: 0.0,
             needs_reset: true,
+            step_watch: StepWatch::default(),
             spec,
         }
     }
@@ -535,6 +552,7 @@ impl GaitEnv {
             limit: self.limit,
             episode_return: self.episode_return,
             needs_reset: self.needs_reset,
+            step_watch: self.step_watch.clone(),
         }
     }
 
@@ -550,6 +568,7 @@ impl GaitEnv {
         self.limit = snapshot.limit;
         self.episode_return = snapshot.episode_return;
         self.needs_reset = snapshot.needs_reset;
+        self.step_watch = snapshot.step_watch.clone();
         self.write_observation();
         Ok(())
     }
@@ -602,6 +621,10 @@ impl GaitEnv {
         self.limit = spec.episode_limit(self.start);
         self.episode_return = 0.0;
         self.needs_reset = false;
+        self.step_watch = match episode.terminate_on_repeated_step {
+            true => StepWatch::new(&self.foot_vertical_forces(), self.sim.data().time),
+            false => StepWatch::default(),
+        };
         self.write_observation();
         Ok(&self.obs)
     }
@@ -649,6 +672,8 @@ impl GaitEnv {
                 EpisodeStatus::Terminated(TerminationReason::PelvisTooLow { height })
             } else if let Some(reason) = pose_strayed(&spec, q, frame, self.origin) {
                 EpisodeStatus::Terminated(reason)
+            } else if let Some(foot) = self.repeated_step() {
+                EpisodeStatus::Terminated(TerminationReason::RepeatedStep { foot })
             } else if self.steps >= self.limit {
                 EpisodeStatus::Truncated
             } else {
@@ -675,6 +700,26 @@ impl GaitEnv {
                 episode,
             },
         })
+    }
+
+    /// The vertical ground reaction force on each foot (N; plan order): the sum over its spheres.
+    fn foot_vertical_forces(&self) -> Vec<f64> {
+        let plan = &self.spec.plan;
+        let mut forces = vec![0.0; plan.feet.len()];
+        for (sphere, contact) in plan.spheres.iter().zip(&self.sim.data().sphere_contacts) {
+            forces[sphere.foot] += contact.force[1];
+        }
+        forces
+    }
+
+    /// With `episode.terminate_on_repeated_step`: the foot that has just struck the ground a second
+    /// time without a strike of the other foot between (advances the detector).
+    fn repeated_step(&mut self) -> Option<usize> {
+        if !self.spec.config.episode.terminate_on_repeated_step {
+            return None;
+        }
+        let forces = self.foot_vertical_forces();
+        self.step_watch.update(&forces, self.sim.data().time)
     }
 
     /// Reward terms of the current state against imitation `frame`.

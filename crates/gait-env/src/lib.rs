@@ -40,6 +40,7 @@ pub mod record;
 pub mod reward;
 pub mod rollout;
 pub mod soak;
+pub mod step_watch;
 pub mod vec_env;
 pub mod warm_start;
 

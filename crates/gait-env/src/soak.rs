@@ -87,7 +87,8 @@ pub fn soak(
                     }
                     EpisodeStatus::Terminated(
                         TerminationReason::PelvisTooLow { .. }
-                        | TerminationReason::PoseError { .. },
+                        | TerminationReason::PoseError { .. }
+                        | TerminationReason::RepeatedStep { .. },
                     ) => report.falls += 1,
                     EpisodeStatus::Truncated => report.truncations += 1,
                     EpisodeStatus::Running => {}

@@ -78,6 +78,7 @@ pub fn warm_start_dataset(spec: &Arc<EnvSpec>) -> Result<WarmStartData, EnvError
             limit: spec.episode_limit(f),
             episode_return: 0.0,
             needs_reset: false,
+            step_watch: Default::default(),
         })
         .map_err(|e| invalid(&format!("environment state at imitation frame {f}"), e))?;
         data.observations

@@ -466,3 +466,72 @@ fn first_frame_share_starts_that_share_of_episodes_at_frame_zero() {
         "{e}"
     );
 }
+
+/// Lever 8 (early termination on a repeated step): `configs/walk_finetune_steps_env.toml` is the
+/// fine-tuning environment with the lever on and nothing else changed; the evaluation protocol turns
+/// it off; and a snapshot taken mid-episode carries the step detector, so a restored environment
+/// continues bit-identically (observations, rewards, statuses).
+#[test]
+fn repeated_step_lever_is_one_field_off_in_evaluation_and_snapshotted() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let read =
+        |name: &str| gait_env::EnvConfig::from_file(&root.join("configs").join(name)).unwrap();
+    let steps = read("walk_finetune_steps_env.toml");
+    let mut plain = read("walk_finetune_env.toml");
+    assert!(steps.episode.terminate_on_repeated_step);
+    assert!(!plain.episode.terminate_on_repeated_step);
+    plain.episode.terminate_on_repeated_step = true;
+    assert_eq!(plain, steps);
+    assert!(!steps.evaluation().episode.terminate_on_repeated_step);
+    assert!(!steps.to_toml().is_empty() && !plain.evaluation().to_toml().contains("repeated"));
+
+    let mut config = steps.clone();
+    config.model = root.join(&config.model);
+    config.imitation = root.join(&config.imitation);
+    config.episode.random_start = false;
+    config.episode.first_frame_share = 0.0;
+    let spec = EnvSpec::load(config, None).unwrap();
+    let mut env = GaitEnv::new(spec.clone(), 3);
+    env.reset().unwrap();
+    let action = vec![0.3f32; spec.action_len()];
+    for _ in 0..20 {
+        env.step(&action).unwrap();
+    }
+    let snapshot = env.snapshot();
+    // Checkpoints hold snapshots as JSON (`ppo_env`): the detector survives it exactly.
+    let json = serde_json::to_string(&snapshot).unwrap();
+    assert_eq!(
+        serde_json::from_str::<gait_env::EnvSnapshot>(&json).unwrap(),
+        snapshot
+    );
+    let mut fresh = GaitEnv::new(env.spec().clone(), 4);
+    fresh.reset().unwrap();
+    let json = serde_json::to_string(&fresh.snapshot()).unwrap();
+    assert_eq!(
+        serde_json::from_str::<gait_env::EnvSnapshot>(&json).unwrap(),
+        fresh.snapshot()
+    );
+    let run = |env: &mut GaitEnv| {
+        (0..30)
+            .map_while(|_| {
+                let o = env.step(&action).ok()?;
+                let done = o.status.is_done();
+                let r = (
+                    o.reward.to_bits(),
+                    o.status.label(),
+                    env.observation().to_vec(),
+                );
+                (!done).then_some(r)
+            })
+            .collect::<Vec<_>>()
+    };
+    let first = run(&mut env);
+    let mut restored = GaitEnv::new(spec, 99);
+    restored.restore(&snapshot).unwrap();
+    assert_eq!(run(&mut restored), first);
+    // The snapshot's JSON without the detector (an older checkpoint) still reads.
+    let mut json: serde_json::Value = serde_json::to_value(&snapshot).unwrap();
+    json.as_object_mut().unwrap().remove("step_watch");
+    let old: gait_env::EnvSnapshot = serde_json::from_value(json).unwrap();
+    assert_eq!(old.step_watch, gait_env::step_watch::StepWatch::default());
+}

@@ -17,12 +17,13 @@ use crate::error;
 use crate::spec::Spec;
 
 /// Status codes of [`VecEnv::step`] (index into this list).
-pub const STATUS_LABELS: [&str; 5] = [
+pub const STATUS_LABELS: [&str; 6] = [
     "running",
     "pelvis_too_low",
     "non_finite",
     "pose_error",
     "truncated",
+    "repeated_step",
 ];
 
 /// Names of the reward terms, in the column order of [`VecEnv::step`]'s `terms`.
@@ -44,6 +45,7 @@ fn status_code(status: EpisodeStatus) -> u8 {
         EpisodeStatus::Terminated(TerminationReason::NonFinite) => 2,
         EpisodeStatus::Terminated(TerminationReason::PoseError { .. }) => 3,
         EpisodeStatus::Truncated => 4,
+        EpisodeStatus::Terminated(TerminationReason::RepeatedStep { .. }) => 5,
     }
 }
 

@@ -40,3 +40,51 @@ fn committed_complete_policy_walks_from_frame_zero() {
     assert!(summary.contains("observation `complete`"), "{summary}");
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// Lever 8 (`[episode] terminate_on_repeated_step`, `configs/walk_finetune_steps_env.toml`): the
+/// committed policy, as trained in that environment, has episodes ended by a foot stepping twice in a
+/// row (its prosthetic foot strikes 12 % more often than the intact one); under the common evaluation
+/// protocol the lever is off, so no episode ends that way.
+#[test]
+fn repeated_steps_end_episodes_only_where_the_lever_is_on() {
+    let dir = std::env::temp_dir().join(format!("tfa-policies-steps-{}", std::process::id()));
+    let env = dir.join("steps_env.toml");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text =
+        std::fs::read_to_string(repo().join("configs/walk_finetune_steps_env.toml")).unwrap();
+    let text = text
+        .replace(
+            "model = \"models/",
+            &format!("model = \"{}/models/", repo().display()),
+        )
+        .replace(
+            "imitation = \"data/",
+            &format!("imitation = \"{}/data/", repo().display()),
+        );
+    std::fs::write(&env, text).unwrap();
+    let run = repo().join("models/policies/complete");
+    let statuses = |as_trained: bool| {
+        let out = dir.join(format!("eval-{as_trained}"));
+        let mut args = vec![
+            "eval",
+            "--run",
+            run.to_str().unwrap(),
+            "--episodes",
+            "6",
+            "--env-config",
+            env.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if as_trained {
+            args.push("--as-trained");
+        }
+        ok(&args);
+        std::fs::read_to_string(out.join("episodes.csv")).unwrap()
+    };
+    let trained = statuses(true);
+    assert!(trained.contains("terminated:repeated_step"), "{trained}");
+    let protocol = statuses(false);
+    assert!(!protocol.contains("terminated:repeated_step"), "{protocol}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
