@@ -15,6 +15,7 @@
 //! | foot slip ([`slip`]) | median of \|v_P,horizontal\| over the loaded samples of the foot's spheres (normal force > `sphere_load_n`), v_P the velocity of the foot's material point at the sphere's contact point | < 0.1 m/s | ≈ drag speed |
 //! | slip share | share of those samples with \|v_P\| > v_trans (the contact's friction transition velocity, 0.1 m/s in the thesis model) | ≈ 0 | → 1 |
 //! | steps ([`steps`]) | observed heel strikes per foot | equal per side | 0 on a dragged foot |
+//! | step imbalance | \|R − L\| / max(R, L) of the pooled steps; *beyond parity*: Σ_k max(\|R_k − L_k\| − 1, 0) / Σ_k max(R_k, L_k) over the records k (a walk that starts and ends on one foot has one step more on it in every record) | 0 | → 1 |
 //! | alternation | alternating / all consecutive landing pairs (two feet within `bilateral_window_s` = one landing) | 1 | 0 |
 //! | cadence | 60 (n − 1)/(t_n − t_1) steps/min over all steps | 100–120 | — |
 //! | stride length ([`travel`]) | pelvis forward travel between successive heel strikes of a foot, mean | ≈ 1.2–1.5 m | — |

@@ -9,6 +9,12 @@
 //!   landing); alternation = (consecutive landing pairs that are both one-footed and by different
 //!   feet) / (consecutive landing pairs). Walking: 1; hopping on one leg or on both legs together: 0.
 //!   Undefined (`None`) with fewer than two landings;
+//! - step imbalance = |R − L| / max(R, L) of the pooled step counts; *beyond parity* =
+//!   Σ_records max(|R_k − L_k| − 1, 0) / Σ_records max(R_k, L_k): a perfectly alternating walk
+//!   that starts and ends with the same foot has one step more on that foot in every record (19
+//!   steps in a 10.5-s episode at 109 steps/min: 10 / 9, an imbalance of 10 %), so the raw figure
+//!   over short records cannot tell that parity from extra steps; beyond parity it is 0, and a
+//!   hopping or dragging record keeps all but one of its excess;
 //! - cadence = 60 · (n − 1) / (t_n − t_1) steps/min over the n steps of both feet (60 / mean step
 //!   time; every foot's heel strike counts). Undefined with fewer than two steps;
 //! - stance share of a foot = Σ (toe-off − heel strike) / T over its stances, each clipped to the
@@ -37,6 +43,10 @@ pub struct StepStats {
     pub step_span_s: f64,
     /// Time on the ground `[right, left]`, s.
     pub stance_s: [f64; 2],
+    /// Σ over records of max(|R − L| − 1, 0): steps beyond the one a record's parity explains.
+    pub excess_steps: usize,
+    /// Σ over records of max(R, L).
+    pub larger_side_steps: usize,
     /// Recorded time T, s.
     pub duration_s: f64,
 }
@@ -77,6 +87,8 @@ impl StepStats {
                 }
             }
         }
+        stats.excess_steps = stats.steps[0].abs_diff(stats.steps[1]).saturating_sub(1);
+        stats.larger_side_steps = stats.steps[0].max(stats.steps[1]);
         steps.sort_by(|a, b| a.0.total_cmp(&b.0));
         if let (Some(first), Some(last)) = (steps.first(), steps.last())
             && steps.len() >= 2
@@ -109,6 +121,8 @@ impl StepStats {
             self.steps[i] += other.steps[i];
             self.stance_s[i] += other.stance_s[i];
         }
+        self.excess_steps += other.excess_steps;
+        self.larger_side_steps += other.larger_side_steps;
         self.landing_pairs += other.landing_pairs;
         self.alternating_pairs += other.alternating_pairs;
         self.step_intervals += other.step_intervals;
@@ -119,6 +133,19 @@ impl StepStats {
     /// Observed heel strikes of `side`.
     pub fn steps(&self, side: Side) -> usize {
         self.steps[index(side)]
+    }
+
+    /// |R − L| / max(R, L) of the pooled counts; `None` without a step.
+    pub fn imbalance(&self) -> Option<f64> {
+        let most = self.steps[0].max(self.steps[1]);
+        (most > 0).then(|| self.steps[0].abs_diff(self.steps[1]) as f64 / most as f64)
+    }
+
+    /// Σ max(|R_k − L_k| − 1, 0) / Σ max(R_k, L_k) over the records (see the module doc); `None`
+    /// without a step.
+    pub fn imbalance_beyond_parity(&self) -> Option<f64> {
+        (self.larger_side_steps > 0)
+            .then(|| self.excess_steps as f64 / self.larger_side_steps as f64)
     }
 
     /// Share (0..1) of consecutive landings that alternate feet; `None` without a landing pair.
@@ -171,6 +198,44 @@ mod tests {
         // 0–1 s (until the next strike) + 1–1.5 s of 2 s; counting the open stance to the record's
         // end would give 2.5 / 2.
         assert!((w.stance_share(Side::Right).unwrap() - 0.75).abs() < 1e-12);
+    }
+
+    /// Parity: a perfectly alternating record with an odd number of steps has one more on one foot;
+    /// pooled over records the raw imbalance keeps every such step, beyond parity none. A record with
+    /// a double step on one foot keeps it; hopping keeps all but one.
+    #[test]
+    fn step_imbalance_beyond_parity_ignores_the_odd_step_of_each_record() {
+        let walk = |first: f64, n: usize| {
+            // Steps every 0.5 s, left first: left at first, first + 1, …; right in between.
+            let (mut right, mut left) = (Vec::new(), Vec::new());
+            for k in 0..n {
+                let t = first + 0.5 * k as f64;
+                let s = stance(t, t + 0.6);
+                if k % 2 == 0 {
+                    left.push(s)
+                } else {
+                    right.push(s)
+                }
+            }
+            StepStats::of_record(0.0, first + 0.5 * n as f64, &right, &left, 0.1)
+        };
+        let mut pooled = StepStats::default();
+        for _ in 0..10 {
+            pooled.merge(&walk(0.2, 19));
+        }
+        assert_eq!(pooled.steps, [90, 100]);
+        assert!((pooled.imbalance().unwrap() - 0.1).abs() < 1e-12);
+        assert_eq!(pooled.imbalance_beyond_parity(), Some(0.0));
+        assert_eq!(pooled.alternation(), Some(1.0));
+        // One record with an extra left step (left at 0.2, 0.7 and 1.2, right at 1.7, left 2.2):
+        // 4 left against 1 right: beyond parity (4 − 1 − 1) / 4.
+        let left: Vec<Stance> = [0.2, 0.7, 1.2, 2.2].map(|t| stance(t, t + 0.3)).to_vec();
+        let right = [stance(1.7, 2.1)];
+        let double = StepStats::of_record(0.0, 2.6, &right, &left, 0.1);
+        assert_eq!(double.steps, [1, 4]);
+        assert!((double.imbalance_beyond_parity().unwrap() - 2.0 / 4.0).abs() < 1e-12);
+        assert_eq!(StepStats::default().imbalance(), None);
+        assert_eq!(StepStats::default().imbalance_beyond_parity(), None);
     }
 
     #[test]

@@ -23,6 +23,10 @@ pub enum QualityMeasure {
     SlipShareAboveTransition,
     /// Observed heel strikes.
     Steps,
+    /// |R − L| / max(R, L) of the pooled heel strikes.
+    StepImbalance,
+    /// Steps beyond each record's parity over the larger side's ([`super::StepStats`]).
+    StepImbalanceBeyondParity,
     /// Share of consecutive landings that alternate feet.
     Alternation,
     /// Steps per minute.
@@ -47,6 +51,8 @@ impl QualityMeasure {
             QualityMeasure::SlipShareAboveTransition => "slip_share_above_v_trans",
             QualityMeasure::Steps => "steps",
             QualityMeasure::Alternation => "alternation",
+            QualityMeasure::StepImbalance => "step_imbalance",
+            QualityMeasure::StepImbalanceBeyondParity => "step_imbalance_beyond_parity",
             QualityMeasure::Cadence => "cadence",
             QualityMeasure::StrideLength => "stride_length",
             QualityMeasure::StanceShare => "stance_share",
@@ -65,6 +71,8 @@ impl QualityMeasure {
             QualityMeasure::SlipShareAboveTransition => "foot slip, share above v_trans",
             QualityMeasure::Steps => "steps (heel strikes)",
             QualityMeasure::Alternation => "step alternation",
+            QualityMeasure::StepImbalance => "step imbalance |R − L| / max",
+            QualityMeasure::StepImbalanceBeyondParity => "step imbalance beyond parity",
             QualityMeasure::Cadence => "cadence",
             QualityMeasure::StrideLength => "stride length (pelvis travel)",
             QualityMeasure::StanceShare => "stance share",
@@ -82,6 +90,8 @@ impl QualityMeasure {
             QualityMeasure::SlipMedian | QualityMeasure::PelvisSpeed => "m/s",
             QualityMeasure::SlipShareAboveTransition
             | QualityMeasure::Alternation
+            | QualityMeasure::StepImbalance
+            | QualityMeasure::StepImbalanceBeyondParity
             | QualityMeasure::StanceShare => "share",
             QualityMeasure::Steps => "count",
             QualityMeasure::Cadence => "steps/min",
@@ -93,7 +103,13 @@ impl QualityMeasure {
 
     /// Whether model / reference is meaningful (not for counts over different durations).
     pub fn has_ratio(self) -> bool {
-        !matches!(self, QualityMeasure::Steps | QualityMeasure::Duration)
+        !matches!(
+            self,
+            QualityMeasure::Steps
+                | QualityMeasure::Duration
+                | QualityMeasure::StepImbalance
+                | QualityMeasure::StepImbalanceBeyondParity
+        )
     }
 
     /// The measure's value in `q` for `side` (`None`: both feet / whole body).
@@ -111,6 +127,8 @@ impl QualityMeasure {
             },
             QualityMeasure::Steps => of_side(&|s| Some(s.steps as f64)),
             QualityMeasure::Alternation => q.alternation,
+            QualityMeasure::StepImbalance => q.step_stats.imbalance(),
+            QualityMeasure::StepImbalanceBeyondParity => q.step_stats.imbalance_beyond_parity(),
             QualityMeasure::Cadence => q.cadence_steps_per_min,
             QualityMeasure::StrideLength => of_side(&|s| s.stride_length_m),
             QualityMeasure::StanceShare => of_side(&|s| s.stance_share),
@@ -129,7 +147,7 @@ impl QualityMeasure {
 }
 
 /// The rows in table order: `(measure, side)`, `None` = both feet / whole body.
-pub const LAYOUT: [(QualityMeasure, Option<Side>); 22] = {
+pub const LAYOUT: [(QualityMeasure, Option<Side>); 24] = {
     use QualityMeasure::*;
     const R: Option<Side> = Some(Side::Right);
     const L: Option<Side> = Some(Side::Left);
@@ -142,6 +160,8 @@ pub const LAYOUT: [(QualityMeasure, Option<Side>); 22] = {
         (SlipShareAboveTransition, None),
         (Steps, R),
         (Steps, L),
+        (StepImbalance, None),
+        (StepImbalanceBeyondParity, None),
         (Alternation, None),
         (Cadence, None),
         (StrideLength, R),

@@ -6,7 +6,8 @@
 //! - slip: median horizontal speed of the foot's material point at the loaded contact spheres, both
 //!   feet pooled, m/s ([`gait_analysis::quality::slip`]);
 //! - range ratios: P95 − P5 span of hip, knee and ankle angle over the reference's, per leg;
-//! - steps: observed heel strikes right/left; step imbalance |R − L| / max(R, L);
+//! - steps: observed heel strikes right/left; step imbalance |R − L| / max(R, L), and beyond each
+//!   episode's parity (`gait_analysis::quality::steps`);
 //! - TS: mean trend symmetry of the model's mean cycles against the imitation's (Table 4.7 rows,
 //!   both legs; 0 = same shape — shape only, see `gait_analysis::quality`);
 //! - training wall time: Σ `time/iteration_s` of the run's `metrics.csv` (and of its fine-tuning
@@ -32,6 +33,8 @@ pub struct QualityColumns {
     pub steps: Option<[usize; 2]>,
     /// |R − L| / max(R, L) of the heel strikes.
     pub step_imbalance: Option<f64>,
+    /// The same beyond each episode's parity (`gait_analysis::quality::StepStats`).
+    pub step_imbalance_beyond_parity: Option<f64>,
     /// Mean trend symmetry, model vs imitation (Table 4.7 rows).
     pub trend_symmetry: Option<f64>,
     /// Training wall time, s.
@@ -41,15 +44,16 @@ pub struct QualityColumns {
 /// Column names of [`QualityColumns`] in the CSV, in order.
 pub const CSV_COLUMNS: &str = "slip_median_m_s,range_ratio_hip_r,range_ratio_knee_r,range_ratio_ankle_r,\
 range_ratio_hip_l,range_ratio_knee_l,range_ratio_ankle_l,steps_right,steps_left,step_imbalance,\
-trend_symmetry_model_imitation,train_wall_s";
+step_imbalance_beyond_parity,trend_symmetry_model_imitation,train_wall_s";
 
 /// Markdown header cells of [`QualityColumns`].
-pub const MD_COLUMNS: [&str; 7] = [
+pub const MD_COLUMNS: [&str; 8] = [
     "slip median (m/s)",
     "range ratio R hip/knee/ankle",
     "range ratio L hip/knee/ankle",
     "steps R/L",
     "step imbalance",
+    "beyond parity",
     "TS model–imitation",
     "train wall (min)",
 ];
@@ -84,10 +88,9 @@ impl QualityColumns {
                     }
                 }
             }
-            let steps = m.step_stats.steps;
-            c.steps = Some(steps);
-            let most = steps[0].max(steps[1]);
-            c.step_imbalance = (most > 0).then(|| steps[0].abs_diff(steps[1]) as f64 / most as f64);
+            c.steps = Some(m.step_stats.steps);
+            c.step_imbalance = m.step_stats.imbalance();
+            c.step_imbalance_beyond_parity = m.step_stats.imbalance_beyond_parity();
         }
         if let Some(r) = &o.report {
             let ts: Vec<f64> = r
@@ -109,6 +112,7 @@ impl QualityColumns {
         cells.push(self.steps.map_or(String::new(), |s| s[1].to_string()));
         cells.extend([
             f(self.step_imbalance),
+            f(self.step_imbalance_beyond_parity),
             f(self.trend_symmetry),
             f(self.train_wall_s),
         ]);
@@ -129,6 +133,7 @@ impl QualityColumns {
             self.steps
                 .map_or("-".into(), |s| format!("{}/{}", s[0], s[1])),
             f(self.step_imbalance, 2),
+            f(self.step_imbalance_beyond_parity, 2),
             f(self.trend_symmetry, 3),
             f(self.train_wall_s.map(|s| s / 60.0), 1),
         ]
@@ -170,7 +175,7 @@ pub fn seeds_table(rows: &[SeedRow<'_>]) -> (String, String) {
         }
     }
     type Figure = fn(&SeedRow<'_>) -> Option<f64>;
-    let figures: [(&str, &str, usize, Figure); 10] = [
+    let figures: [(&str, &str, usize, Figure); 11] = [
         ("length", "length (steps)", 1, |r| Some(r.length)),
         ("return", "return", 2, |r| Some(r.episode_return)),
         ("slip_median_m_s", "slip median (m/s)", 3, |r| {
@@ -191,6 +196,9 @@ pub fn seeds_table(rows: &[SeedRow<'_>]) -> (String, String) {
         ("step_imbalance", "step imbalance", 2, |r| {
             r.quality.step_imbalance
         }),
+        ("step_imbalance_beyond_parity", "beyond parity", 2, |r| {
+            r.quality.step_imbalance_beyond_parity
+        }),
         ("trend_symmetry", "TS model–imitation", 3, |r| {
             r.quality.trend_symmetry
         }),
@@ -202,7 +210,8 @@ pub fn seeds_table(rows: &[SeedRow<'_>]) -> (String, String) {
         "# Experiment results per configuration\n\nMean ± sample sd over the seeds of each \
          configuration (each seed's figure is its `tfa eval`: mean episode length and return, the \
          pooled gait-quality measures); `-`: no seed measured it. Range: P95 − P5 span over the \
-         reference's. Step imbalance: |R − L| / max(R, L) of the heel strikes. TS: mean trend symmetry \
+         reference's. Step imbalance: |R − L| / max(R, L) of the heel strikes; beyond parity: without the one step \
+         a record that starts and ends on the same foot has more on it. TS: mean trend symmetry \
          of Table 4.7 (shape only). Wall: training time.\n\n| configuration | seeds |",
     );
     let mut csv = String::from("configuration,seeds");
@@ -253,6 +262,7 @@ mod tests {
             range_ratios: [[Some(0.5), Some(0.4), None], [None; 3]],
             steps: Some([10, 8]),
             step_imbalance: Some(0.2),
+            step_imbalance_beyond_parity: Some(0.1),
             trend_symmetry: None,
             train_wall_s: Some(wall),
         };

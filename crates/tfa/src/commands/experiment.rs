@@ -912,9 +912,9 @@ mod tests {
         assert_eq!(row[14], "0");
         // Gait-quality columns: no quality and no metrics.csv here (empty cells); the imitation
         // against itself has trend symmetry 0.
-        assert_eq!(row.len(), 27, "{csv}");
-        assert_eq!((row[15], row[26]), ("", ""), "{csv}");
-        let ts: f64 = row[25].parse().unwrap();
+        assert_eq!(row.len(), 28, "{csv}");
+        assert_eq!((row[15], row[27]), ("", ""), "{csv}");
+        let ts: f64 = row[26].parse().unwrap();
         assert!(ts.abs() < 1e-9, "{ts}");
         let seeds = std::fs::read_to_string(dir.join("experiment_seeds.csv")).unwrap();
         assert_eq!(seeds.lines().count(), 3, "{seeds}");
