@@ -71,7 +71,7 @@ impl QualityMeasure {
             QualityMeasure::SlipShareAboveTransition => "foot slip, share above v_trans",
             QualityMeasure::Steps => "steps (heel strikes)",
             QualityMeasure::Alternation => "step alternation",
-            QualityMeasure::StepImbalance => "step imbalance |R − L| / max",
+            QualityMeasure::StepImbalance => "step imbalance, raw",
             QualityMeasure::StepImbalanceBeyondParity => "step imbalance beyond parity",
             QualityMeasure::Cadence => "cadence",
             QualityMeasure::StrideLength => "stride length (pelvis travel)",
