@@ -100,24 +100,49 @@ pub struct SimData {
     pub substeps_evaluated: u64,
     /// Of `substeps_evaluated`, the tries rejected by the error estimate and redone shorter.
     pub substeps_rejected: u64,
+    /// Prosthesis sub-pieces ([`super::StepScheme::Multirate`]; rejected tries included) evaluated
+    /// since the simulator was built. Each is a partial evaluation: kinematics, limit, actuator and
+    /// contact forces and the joint-space dynamics, no muscles and no paths.
+    pub fast_pieces_evaluated: u64,
+    /// Of `fast_pieces_evaluated`, the tries rejected by the error estimate and redone shorter.
+    pub fast_pieces_rejected: u64,
     /// Halvings of the substep length the next piece of the adaptive step wants (tfa backend; the
     /// last piece's depth, one less where its error estimate allows).
     pub halving_hint: usize,
     /// The integration state before the current piece of the adaptive step (tfa backend).
     pub(crate) checkpoint: IntegrationCheckpoint,
+    /// Scratch of the multirate step (tfa backend; no state between pieces).
+    pub(crate) multirate: MultirateScratch,
+}
+
+/// Working storage of [`super::StepScheme::Multirate`]: the body piece's end state (model order) and
+/// the fast coordinates' state before the current sub-piece.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct MultirateScratch {
+    pub(crate) end_q: Vec<f64>,
+    pub(crate) end_qdot: Vec<f64>,
+    pub(crate) end_qdot_half: Vec<f64>,
+    pub(crate) end_qddot: Vec<f64>,
+    /// Per fast coordinate: q, q̇, q̇½, q̈ before the current sub-piece.
+    pub(crate) fast_saved: Vec<[f64; 4]>,
+    /// Per fast actuator: its activation before the current sub-piece.
+    pub(crate) fast_activations: Vec<f64>,
+    /// The fast block's system matrix and right-hand side.
+    pub(crate) system: Vec<f64>,
+    pub(crate) solution: Vec<f64>,
 }
 
 /// Everything a tfa-backend substep reads and changes, saved so a rejected substep can be redone.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct IntegrationCheckpoint {
-    q: Vec<f64>,
-    qdot: Vec<f64>,
-    qdot_half: Vec<f64>,
-    qddot: Vec<f64>,
+    pub(crate) q: Vec<f64>,
+    pub(crate) qdot: Vec<f64>,
+    pub(crate) qdot_half: Vec<f64>,
+    pub(crate) qddot: Vec<f64>,
+    pub(crate) actuator_activations: Vec<f64>,
     activations: Vec<f64>,
     fibre_lengths: Vec<f64>,
     fibre_velocities: Vec<f64>,
-    actuator_activations: Vec<f64>,
 }
 
 impl IntegrationCheckpoint {
@@ -218,7 +243,19 @@ impl SimData {
             checkpoint: IntegrationCheckpoint::default(),
             substeps_evaluated: 0,
             substeps_rejected: 0,
+            fast_pieces_evaluated: 0,
+            fast_pieces_rejected: 0,
             halving_hint: 0,
+            multirate: MultirateScratch {
+                end_q: vec![0.0; n_c],
+                end_qdot: vec![0.0; n_c],
+                end_qdot_half: vec![0.0; n_c],
+                end_qddot: vec![0.0; n_c],
+                fast_saved: vec![[0.0; 4]; plan.multirate.fast_coordinates.len()],
+                fast_activations: vec![0.0; plan.multirate.fast_actuators.len()],
+                system: vec![0.0; plan.multirate.fast_coordinates.len().pow(2)],
+                solution: vec![0.0; plan.multirate.fast_coordinates.len()],
+            },
             sphere_contacts: vec![ContactForce::default(); plan.spheres.len()],
             joint_space: JointSpaceData {
                 mass: vec![0.0; n_f * n_f],

@@ -69,3 +69,37 @@ pub(super) fn compute(plan: &SimPlan, data: &mut SimData, muscle_outputs_are: Mu
         };
     }
 }
+
+/// The forces on the fast coordinates of [`super::StepScheme::Multirate`] at the current state, for a
+/// prosthesis sub-piece: each fast actuator's reported state and force, each fast limit force and its
+/// linearisation; `tau` of every fast coordinate is set to their sum. No muscle acts on a fast
+/// coordinate ([`super::MultiratePlan`]), so this is the whole of `tau` there; the other coordinates'
+/// entries are left as the last full evaluation set them. tfa backend only.
+pub(super) fn compute_fast(plan: &SimPlan, data: &mut SimData) {
+    let fast = &plan.multirate;
+    for &c in &fast.fast_coordinates {
+        data.tau[c] = 0.0;
+    }
+    for &a in &fast.fast_actuators {
+        let actuator = &plan.model.actuators[a];
+        let state = &mut data.actuators[a];
+        let drive = match actuator.params.activation {
+            Some(_) => state.activation,
+            None => {
+                state.activation = state.control;
+                state.control
+            }
+        };
+        state.force = actuator_force(&actuator.params, drive);
+        state.speed = data.qdot[actuator.coordinate];
+        state.power = actuator_power(state.force, state.speed);
+        data.tau[actuator.coordinate] += state.force;
+    }
+    for &k in &fast.fast_limits {
+        let limit = &plan.limits[k];
+        let c = limit.coordinate;
+        let linear = limit_force_linearisation(&limit.params, data.q[c], data.qdot[c]);
+        data.limit_springs[k] = (linear.stiffness, linear.rest_position, linear.damping);
+        data.tau[c] += linear.force;
+    }
+}

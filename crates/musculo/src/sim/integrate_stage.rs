@@ -50,10 +50,11 @@ use super::state_stage::{
     set_initial_coordinates,
 };
 use super::{
-    InitialState, SimError, SimSnapshot, contact_stage, dynamics_stage, force_stage,
+    InitialState, SimError, SimSnapshot, StepScheme, contact_stage, dynamics_stage, force_stage,
     kinematics_stage,
 };
 use crate::dynamics::dense::{cholesky_in_place, cholesky_solve_in_place};
+use crate::forces::actuator::actuator_activation_step;
 
 /// Deepest halving of a substep: a substep is redone in at most 2⁵ = 32 pieces (62.5 µs at the
 /// default 2-ms substep).
@@ -72,7 +73,10 @@ pub(super) fn control_step(plan: &SimPlan, data: &mut SimData) {
     let h = plan.substep();
     let tolerance = plan.config.step_tolerance;
     for _ in 0..plan.config.substeps {
-        dyadic_substep(plan, data, h, tolerance);
+        match plan.config.step {
+            StepScheme::Dyadic => dyadic_substep(plan, data, h, tolerance),
+            StepScheme::Multirate => multirate_substep(plan, data, h, tolerance),
+        }
     }
 }
 
@@ -104,7 +108,8 @@ pub(super) fn dyadic_substep(plan: &SimPlan, data: &mut SimData, h: f64, toleran
             data.checkpoint = checkpoint;
         }
         let piece = h / (1usize << depth) as f64;
-        let error = substep(plan, data, piece);
+        let (body_error, fast_error) = substep(plan, data, piece);
+        let error = body_error.max(fast_error);
         if can_halve && (error > tolerance || error.is_nan()) {
             data.substeps_rejected += 1;
             let checkpoint = std::mem::take(&mut data.checkpoint);
@@ -134,9 +139,11 @@ fn halvings_needed(error: f64, tolerance: f64) -> usize {
     (ratio.log2() / ERROR_ORDER).ceil().max(1.0) as usize
 }
 
-/// One substep of length `h` (see the module doc); returns its local error estimate, the largest
-/// position correction `h |δ|` of the implicit kick over the free coordinates (rad or m).
-pub(super) fn substep(plan: &SimPlan, data: &mut SimData, h: f64) -> f64 {
+/// One substep of length `h` (see the module doc); returns its local error estimates, the largest
+/// position correction `h |δ|` of the implicit kick (rad or m) over the body's free coordinates and
+/// over the fast ones ([`super::MultiratePlan`]); their maximum is the estimate over all free
+/// coordinates.
+pub(super) fn substep(plan: &SimPlan, data: &mut SimData, h: f64) -> (f64, f64) {
     data.substeps_evaluated += 1;
     for &c in plan.dynamics.free_coordinates() {
         let v_half = data.qdot[c] + 0.5 * h * data.qddot[c];
@@ -171,12 +178,256 @@ pub(super) fn substep(plan: &SimPlan, data: &mut SimData, h: f64) -> f64 {
         // Singular or non-finite (e.g. the pelvis at its Euler-angle singularity): the state is
         // reported non-finite by `Sim::step`.
         data.q[free[0]] = f64::NAN;
-        return f64::NAN;
+        return (f64::NAN, f64::NAN);
     }
     cholesky_solve_in_place(&js.system, n, &mut js.solution);
-    let mut error: f64 = 0.0;
+    let (mut body_error, mut fast_error): (f64, f64) = (0.0, 0.0);
     for (i, &c) in free.iter().enumerate() {
         let delta = js.solution[i];
+        data.qdot[c] += delta;
+        data.qddot[c] = 2.0 * (data.qdot[c] - data.qdot_half[c]) / h;
+        data.q[c] += 0.5 * h * delta;
+        let error = if plan.multirate.is_fast[i] {
+            &mut fast_error
+        } else {
+            &mut body_error
+        };
+        *error = error.max(h * delta.abs());
+    }
+    (body_error, fast_error)
+}
+
+/// One substep of `h` by [`StepScheme::Multirate`] (module doc, "Multirate"): body pieces as in
+/// [`dyadic_substep`], but accepted, rejected and lengthened on the body's error estimate alone; where
+/// an accepted body piece's estimate over the fast coordinates exceeds `tolerance`, the fast
+/// coordinates are redone over that piece by [`subcycle_fast`].
+pub(super) fn multirate_substep(plan: &SimPlan, data: &mut SimData, h: f64, tolerance: f64) {
+    let end = 1usize << MAX_DEPTH;
+    let mut position = 0;
+    let mut wanted = data.halving_hint.min(MAX_DEPTH);
+    while position < end {
+        let mut depth = wanted;
+        while position % (1usize << (MAX_DEPTH - depth)) != 0 {
+            depth += 1;
+        }
+        let can_halve = depth < MAX_DEPTH;
+        if can_halve {
+            let mut checkpoint = std::mem::take(&mut data.checkpoint);
+            checkpoint.save(data);
+            data.checkpoint = checkpoint;
+        }
+        let piece = h / (1usize << depth) as f64;
+        let (body_error, fast_error) = substep(plan, data, piece);
+        if can_halve && (body_error > tolerance || body_error.is_nan()) {
+            data.substeps_rejected += 1;
+            let checkpoint = std::mem::take(&mut data.checkpoint);
+            checkpoint.restore(data);
+            data.checkpoint = checkpoint;
+            wanted = depth + halvings_needed(body_error, tolerance).clamp(1, MAX_DEPTH - depth);
+            continue;
+        }
+        if can_halve && !plan.multirate.fast_coordinates.is_empty() && !(fast_error <= tolerance) {
+            let first = depth + halvings_needed(fast_error, tolerance).clamp(1, MAX_DEPTH - depth);
+            subcycle_fast(plan, data, piece, depth, first, tolerance);
+        }
+        position += 1usize << (MAX_DEPTH - depth);
+        wanted = depth;
+        if depth > 0 && body_error * 2f64.powf(ERROR_ORDER) <= tolerance {
+            wanted = depth - 1;
+        }
+    }
+    data.halving_hint = wanted;
+}
+
+/// Redoes the fast coordinates over the body piece of length `big` (depth `body_depth`) just taken
+/// (its start state is `data.checkpoint`, its end state is in `data`), in dyadic sub-pieces of depth
+/// `body_depth < d ≤ MAX_DEPTH`, the first at depth `first`, each accepted where its own error
+/// estimate is within `tolerance` (or at the deepest depth), lengthened and shortened as in
+/// [`dyadic_substep`]. Along the sub-pieces the body's free coordinates follow the body piece (see
+/// [`fast_piece`]); at the end they are put back to the body piece's end state exactly.
+fn subcycle_fast(
+    plan: &SimPlan,
+    data: &mut SimData,
+    big: f64,
+    body_depth: usize,
+    first: usize,
+    tolerance: f64,
+) {
+    let mr = &plan.multirate;
+    // The body piece's end state; the fast coordinates back to the piece's start.
+    let scratch = &mut data.multirate;
+    scratch.end_q.copy_from_slice(&data.q);
+    scratch.end_qdot.copy_from_slice(&data.qdot);
+    scratch.end_qdot_half.copy_from_slice(&data.qdot_half);
+    scratch.end_qddot.copy_from_slice(&data.qddot);
+    let start = &data.checkpoint;
+    for &c in &mr.fast_coordinates {
+        data.q[c] = start.q[c];
+        data.qdot[c] = start.qdot[c];
+        data.qdot_half[c] = start.qdot_half[c];
+        data.qddot[c] = start.qddot[c];
+    }
+    for &a in &mr.fast_actuators {
+        data.actuators[a].activation = start.actuator_activations[a];
+    }
+    // Positions in units of the shortest piece; the body piece is 2^(MAX_DEPTH − body_depth) of them.
+    let end = 1usize << (MAX_DEPTH - body_depth);
+    let mut position = 0;
+    let mut wanted = first;
+    while position < end {
+        let mut depth = wanted;
+        while position % (1usize << (MAX_DEPTH - depth)) != 0 {
+            depth += 1;
+        }
+        let can_halve = depth < MAX_DEPTH;
+        if can_halve {
+            save_fast(plan, data);
+        }
+        let length = 1usize << (MAX_DEPTH - depth);
+        let error = fast_piece(plan, data, big, position, length, end);
+        if can_halve && !(error <= tolerance) {
+            data.fast_pieces_rejected += 1;
+            restore_fast(plan, data);
+            wanted = depth + halvings_needed(error, tolerance).clamp(1, MAX_DEPTH - depth);
+            continue;
+        }
+        position += length;
+        wanted = depth;
+        if depth > body_depth + 1 && error * 2f64.powf(ERROR_ORDER) <= tolerance {
+            wanted = depth - 1;
+        }
+    }
+    let scratch = &data.multirate;
+    for &c in &mr.body_coordinates {
+        data.q[c] = scratch.end_q[c];
+        data.qdot[c] = scratch.end_qdot[c];
+        data.qdot_half[c] = scratch.end_qdot_half[c];
+        data.qddot[c] = scratch.end_qddot[c];
+    }
+}
+
+/// Saves the fast coordinates' integration state before a sub-piece.
+fn save_fast(plan: &SimPlan, data: &mut SimData) {
+    let mr = &plan.multirate;
+    for (saved, &c) in data.multirate.fast_saved.iter_mut().zip(&mr.fast_coordinates) {
+        *saved = [data.q[c], data.qdot[c], data.qdot_half[c], data.qddot[c]];
+    }
+    for (saved, &a) in data
+        .multirate
+        .fast_activations
+        .iter_mut()
+        .zip(&mr.fast_actuators)
+    {
+        *saved = data.actuators[a].activation;
+    }
+}
+
+/// Puts back what [`save_fast`] saved.
+fn restore_fast(plan: &SimPlan, data: &mut SimData) {
+    let mr = &plan.multirate;
+    for (saved, &c) in data.multirate.fast_saved.iter().zip(&mr.fast_coordinates) {
+        [data.q[c], data.qdot[c], data.qdot_half[c], data.qddot[c]] = *saved;
+    }
+    for (saved, &a) in data.multirate.fast_activations.iter().zip(&mr.fast_actuators) {
+        data.actuators[a].activation = *saved;
+    }
+}
+
+/// One sub-piece of the fast coordinates, from `position` to `position + length` (in units of the
+/// shortest piece) of a body piece of `end` units and length `big` (s); returns its local error
+/// estimate, the largest `h |δ|` over the fast coordinates.
+///
+/// The body's free coordinates follow the body piece: at τ = s/H their positions and speeds are the
+/// cubic Hermite interpolant of the piece's start and end (q, q̇) — for a trapezoidal piece exactly the
+/// quadratic of constant acceleration (q̇₀ + q̇₁ − 2 (q₁ − q₀)/H = 0) — and their accelerations are
+/// interpolated linearly, a_b(τ) = (1 − τ) a_b0 + τ a_b1, the trapezoidal rule's own assumption. The fast
+/// coordinates take the trapezoidal step of the module doc on their own rows of M q̈ = f with the body's
+/// accelerations given, M_ff a_f = f_f − M_fb a_b, linearised in their own damping and stiffness:
+///
+/// ```text
+/// (M_ff + (h/2) D_ff + (h²/4) K_ff) δ_f = (h/2) (f_f − M_fb a_b(τ₁) − M_ff a_f)
+/// ```
+///
+/// with f_f (actuators, limit forces, every sphere's contact, bias) and M, D, K re-evaluated at the
+/// sub-piece's end (body interpolated, fast coordinates predicted). No muscle, path or muscle state is
+/// evaluated (none depends on a fast coordinate).
+fn fast_piece(
+    plan: &SimPlan,
+    data: &mut SimData,
+    big: f64,
+    position: usize,
+    length: usize,
+    end: usize,
+) -> f64 {
+    data.fast_pieces_evaluated += 1;
+    let mr = &plan.multirate;
+    let h = big * length as f64 / end as f64;
+    for &c in &mr.fast_coordinates {
+        let v_half = data.qdot[c] + 0.5 * h * data.qddot[c];
+        data.qdot_half[c] = v_half;
+        data.q[c] += h * v_half;
+        data.qdot[c] = v_half + 0.5 * h * data.qddot[c];
+    }
+    // The body at the sub-piece's end.
+    let tau = (position + length) as f64 / end as f64;
+    let (h00, h10, h01, h11) = (
+        (2.0 * tau - 3.0) * tau * tau + 1.0,
+        ((tau - 2.0) * tau + 1.0) * tau,
+        (3.0 - 2.0 * tau) * tau * tau,
+        (tau - 1.0) * tau * tau,
+    );
+    let (d00, d10, d11) = (
+        6.0 * (tau - 1.0) * tau,
+        (3.0 * tau - 4.0) * tau + 1.0,
+        (3.0 * tau - 2.0) * tau,
+    );
+    let start = &data.checkpoint;
+    let scratch = &data.multirate;
+    for &c in &mr.body_coordinates {
+        let (q0, v0, a0) = (start.q[c], start.qdot[c], start.qddot[c]);
+        let (q1, v1, a1) = (scratch.end_q[c], scratch.end_qdot[c], scratch.end_qddot[c]);
+        data.q[c] = h00 * q0 + h10 * big * v0 + h01 * q1 + h11 * big * v1;
+        data.qdot[c] = d00 * (q0 - q1) / big + d10 * v0 + d11 * v1;
+        data.qddot[c] = (1.0 - tau) * a0 + tau * a1;
+    }
+    plan.kinematics.update(&data.q, &mut data.kinematics);
+    plan.kinematics
+        .body_velocities(&data.kinematics, &data.qdot, &mut data.body_velocities);
+    for &a in &mr.fast_actuators {
+        let actuator = &plan.model.actuators[a];
+        if let Some(activation) = &actuator.params.activation {
+            let state = &mut data.actuators[a];
+            state.activation = actuator_activation_step(activation, state.activation, state.control, h);
+        }
+    }
+    force_stage::compute_fast(plan, data);
+    contact_stage::compute(plan, data);
+    dynamics_stage::compute(plan, data);
+    let n = plan.dynamics.n_free();
+    let m = mr.fast_free.len();
+    let free = plan.dynamics.free_coordinates();
+    let js = &data.joint_space;
+    let scratch = &mut data.multirate;
+    for (a, &i) in mr.fast_free.iter().enumerate() {
+        let mut ma = 0.0;
+        for (j, &c) in free.iter().enumerate() {
+            ma += js.mass[i * n + j] * data.qddot[c];
+        }
+        scratch.solution[a] = 0.5 * h * (js.force[i] - ma);
+        for (b, &j) in mr.fast_free.iter().enumerate() {
+            let k = i * n + j;
+            scratch.system[a * m + b] =
+                js.mass[k] + 0.5 * h * js.damping[k] + 0.25 * h * h * js.stiffness[k];
+        }
+    }
+    if cholesky_in_place(&mut scratch.system, m).is_err() {
+        data.q[mr.fast_coordinates[0]] = f64::NAN;
+        return f64::NAN;
+    }
+    cholesky_solve_in_place(&scratch.system, m, &mut scratch.solution);
+    let mut error: f64 = 0.0;
+    for (a, &c) in mr.fast_coordinates.iter().enumerate() {
+        let delta = scratch.solution[a];
         data.qdot[c] += delta;
         data.qddot[c] = 2.0 * (data.qdot[c] - data.qdot_half[c]) / h;
         data.q[c] += 0.5 * h * delta;

@@ -83,7 +83,7 @@ use std::sync::Arc;
 
 pub use data::{ActuatorState, FootForce, JointSpaceData, SimData};
 pub(crate) use plan::contact_spheres;
-pub use plan::{BackendPlan, ContactSphere, CoordinateLimit, RapierPlan, SimPlan};
+pub use plan::{BackendPlan, ContactSphere, CoordinateLimit, MultiratePlan, RapierPlan, SimPlan};
 pub use snapshot::{RapierSnapshot, SimSnapshot};
 
 use crate::model::Model;
@@ -109,6 +109,24 @@ pub struct SimConfig {
     /// turns the adaptive halving off. Default [`DEFAULT_STEP_TOLERANCE`].
     #[serde(default = "default_step_tolerance")]
     pub step_tolerance: f64,
+    /// How the tfa backend cuts a substep into pieces. Default [`StepScheme::Dyadic`].
+    #[serde(default)]
+    pub step: StepScheme,
+}
+
+/// How the tfa backend's substeps are refined (`integrate_stage`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StepScheme {
+    /// Every coordinate, muscle and path takes the same adaptive dyadic pieces, refined until every
+    /// free coordinate's local error estimate is within [`SimConfig::step_tolerance`].
+    #[default]
+    Dyadic,
+    /// The body's pieces are refined on the error of the body's coordinates only; the prosthesis
+    /// coordinates ([`MultiratePlan`]: actuated, crossed by no muscle) are sub-cycled inside each body
+    /// piece on their own dyadic pieces, with their limit, actuator and contact forces re-evaluated
+    /// and the body's coordinates interpolated along its piece (`integrate_stage`, "Multirate").
+    Multirate,
 }
 
 /// Largest [`SimConfig::substeps`] accepted (10-µs substeps at the default control step; more only
@@ -189,6 +207,7 @@ impl Default for SimConfig {
             dynamics: DynamicsBackend::Tfa,
             contact: ContactModel::PerSphere,
             step_tolerance: DEFAULT_STEP_TOLERANCE,
+            step: StepScheme::Dyadic,
         }
     }
 }

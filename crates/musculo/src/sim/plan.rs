@@ -94,6 +94,9 @@ pub struct SimPlan {
     pub feet: Vec<String>,
     /// The dynamics backend's own static data (the variant follows [`SimConfig::dynamics`]).
     pub backend: BackendPlan,
+    /// The split of the free coordinates into body and prosthesis for
+    /// [`super::StepScheme::Multirate`] (always built).
+    pub multirate: MultiratePlan,
     control_names: Vec<String>,
 }
 
@@ -144,7 +147,9 @@ impl SimPlan {
             .chain(model.actuators.iter().map(|a| a.name.clone()))
             .collect();
         let dynamics = JointSpaceDynamics::new(&model, &kinematics);
+        let multirate = MultiratePlan::new(&model, &kinematics, &dynamics, &limits);
         Ok(SimPlan {
+            multirate,
             dynamics,
             model,
             config,
@@ -173,6 +178,91 @@ impl SimPlan {
     /// Number of controls.
     pub fn n_controls(&self) -> usize {
         self.control_names.len()
+    }
+}
+
+/// The free coordinates [`super::StepScheme::Multirate`] sub-cycles ("fast": the prosthesis) and the
+/// rest ("body").
+///
+/// A free coordinate is fast when a coordinate actuator drives it and no muscle's path can depend on
+/// it: it moves none of the bodies any muscle's path points are on (so no path length, moment arm or
+/// muscle force changes with it) and no conditional or moving path point reads it. In the thesis model
+/// these are `knee_angle_l` and `ankle_angle_l`, the prosthetic knee and ankle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MultiratePlan {
+    /// Fast coordinates (model order).
+    pub fast_coordinates: Vec<CoordinateIndex>,
+    /// Per free coordinate (order of `JointSpaceDynamics::free_coordinates`), whether it is fast.
+    pub is_fast: Vec<bool>,
+    /// Free indices of the fast coordinates.
+    pub fast_free: Vec<usize>,
+    /// Body (non-fast) free coordinates (model order).
+    pub body_coordinates: Vec<CoordinateIndex>,
+    /// Actuators driving a fast coordinate (model actuator order).
+    pub fast_actuators: Vec<usize>,
+    /// Indices into [`SimPlan::limits`] of the limit forces on fast coordinates.
+    pub fast_limits: Vec<usize>,
+}
+
+impl MultiratePlan {
+    fn new(
+        model: &Model,
+        kinematics: &Kinematics,
+        dynamics: &JointSpaceDynamics,
+        limits: &[CoordinateLimit],
+    ) -> MultiratePlan {
+        let n = model.coordinates.len();
+        let mut muscle_dependent = vec![false; n];
+        for muscle in &model.muscles {
+            for point in &muscle.path {
+                for &c in kinematics.body_coordinates(point.body) {
+                    muscle_dependent[c] = true;
+                }
+                match &point.kind {
+                    crate::model::PathPointKind::Fixed { .. } => {}
+                    crate::model::PathPointKind::Conditional { coordinate, .. } => {
+                        muscle_dependent[*coordinate] = true;
+                    }
+                    crate::model::PathPointKind::Moving { components } => {
+                        for component in components {
+                            muscle_dependent[component.coordinate] = true;
+                        }
+                    }
+                }
+            }
+        }
+        let mut actuated = vec![false; n];
+        for actuator in &model.actuators {
+            actuated[actuator.coordinate] = true;
+        }
+        let free = dynamics.free_coordinates();
+        let is_fast: Vec<bool> = free
+            .iter()
+            .map(|&c| actuated[c] && !muscle_dependent[c])
+            .collect();
+        let fast_coordinates: Vec<CoordinateIndex> = free
+            .iter()
+            .zip(&is_fast)
+            .filter(|(_, fast)| **fast)
+            .map(|(&c, _)| c)
+            .collect();
+        let is_fast_coordinate = |c: CoordinateIndex| fast_coordinates.contains(&c);
+        MultiratePlan {
+            fast_free: (0..free.len()).filter(|&i| is_fast[i]).collect(),
+            body_coordinates: free
+                .iter()
+                .copied()
+                .filter(|&c| !is_fast_coordinate(c))
+                .collect(),
+            fast_actuators: (0..model.actuators.len())
+                .filter(|&a| is_fast_coordinate(model.actuators[a].coordinate))
+                .collect(),
+            fast_limits: (0..limits.len())
+                .filter(|&k| is_fast_coordinate(limits[k].coordinate))
+                .collect(),
+            is_fast,
+            fast_coordinates,
+        }
     }
 }
 
