@@ -7,6 +7,10 @@
 //! - `categorical`: the same, rounded to the thesis's 5 categories;
 //! - `smooth`: a random walk, each control moving by at most ±0.2 per step.
 //!
+//! Each mode is run with both step schemes: `dyadic` (every piece a full evaluation) and `multirate`
+//! (body pieces, full evaluations, plus prosthesis sub-pieces, partial evaluations without muscles or
+//! paths; see `sim/integrate_stage.rs`).
+//!
 //! ```text
 //! cargo run --release -p musculo --example step_cost
 //! ```
@@ -16,7 +20,7 @@ use std::sync::Arc;
 
 use musculo::Model;
 use musculo::motion::Motion;
-use musculo::sim::{InitialState, Sim, SimConfig, StepStatus};
+use musculo::sim::{InitialState, Sim, SimConfig, StepScheme, StepStatus};
 
 /// Deterministic xorshift64 stream in [0, 1).
 struct Stream(u64);
@@ -41,8 +45,19 @@ fn main() {
     let n_muscles = model.muscles.len();
     let n_controls = n_muscles + model.actuators.len();
     let pelvis_ty = model.coordinate_index("pelvis_ty").expect("pelvis_ty");
-    for mode in ["iid", "categorical", "smooth"] {
-        let mut sim = Sim::new(model.clone(), SimConfig::default()).expect("simulator");
+    for (mode, step) in ["iid", "categorical", "smooth"]
+        .into_iter()
+        .flat_map(|m| [(m, StepScheme::Dyadic), (m, StepScheme::Multirate)])
+    {
+        let config = SimConfig {
+            step,
+            ..SimConfig::default()
+        };
+        let mut sim = Sim::new(model.clone(), config).expect("simulator");
+        let (fast_before, fast_rejected_before) = (
+            sim.data().fast_pieces_evaluated,
+            sim.data().fast_pieces_rejected,
+        );
         let mut rng = Stream(12345);
         let (mut steps, evaluated_before, rejected_before) = (
             0usize,
@@ -78,11 +93,15 @@ fn main() {
         }
         let evaluations = sim.data().substeps_evaluated - evaluated_before;
         let rejected = sim.data().substeps_rejected - rejected_before;
+        let fast = sim.data().fast_pieces_evaluated - fast_before;
+        let fast_rejected = sim.data().fast_pieces_rejected - fast_rejected_before;
         println!(
-            "{mode:12} {steps:5} control steps, {:.1} substep evaluations per control step \
-             ({:.0} % rejected tries)",
+            "{mode:12} {step:9?} {steps:5} control steps, {:.1} full (body) piece evaluations per \
+             control step ({:.0} % rejected tries), {:.1} prosthesis sub-pieces ({:.0} % rejected)",
             evaluations as f64 / steps as f64,
-            100.0 * rejected as f64 / evaluations as f64
+            100.0 * rejected as f64 / evaluations as f64,
+            fast as f64 / steps as f64,
+            100.0 * fast_rejected as f64 / fast.max(1) as f64
         );
     }
 }

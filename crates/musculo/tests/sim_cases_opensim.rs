@@ -145,7 +145,7 @@ fn simbody_contact_matches_opensim_in_every_case() {
     assert!(cases.len() >= 20, "the family has {} cases", cases.len());
     let config = SimConfig {
         contact: ContactModel::Simbody,
-        ..SimConfig::default()
+        ..common::default_config()
     };
     let mut failures = Vec::new();
     for case in &cases {
@@ -171,10 +171,10 @@ fn per_sphere_contact_matches_opensim_where_no_sphere_separates_fast() {
     let mut failures = Vec::new();
     let simbody = SimConfig {
         contact: ContactModel::Simbody,
-        ..SimConfig::default()
+        ..common::default_config()
     };
     for case in &cases {
-        let e = run_case(case, SimConfig::default());
+        let e = run_case(case, common::default_config());
         let along_opensim = run_case(case, simbody);
         println!("per-sphere {}", describe(case, &e));
         if along_opensim.differs == 0 {
@@ -215,7 +215,7 @@ fn per_case_table() {
                     SimConfig {
                         substeps,
                         contact,
-                        ..SimConfig::default()
+                        ..common::default_config()
                     },
                 );
                 println!(

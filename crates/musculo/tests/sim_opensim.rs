@@ -19,7 +19,7 @@ fn rapier_config() -> SimConfig {
     SimConfig {
         substeps: 40,
         dynamics: DynamicsBackend::Rapier,
-        ..SimConfig::default()
+        ..common::default_config()
     }
 }
 
@@ -93,7 +93,7 @@ fn assert_airborne_within_tolerance(config: SimConfig) {
 /// Airborne, no contact: every rotational coordinate within 0.5° RMS of OpenSim over 300 ms.
 #[test]
 fn airborne_forward_simulation_matches_opensim() {
-    assert_airborne_within_tolerance(SimConfig::default());
+    assert_airborne_within_tolerance(common::default_config());
 }
 
 /// The same with the rapier backend at 0.25-ms substeps.
@@ -168,7 +168,7 @@ fn assert_contact_within_tolerance(config: SimConfig) {
 /// height within 5 mm RMS of OpenSim over 300 ms.
 #[test]
 fn contact_forward_simulation_matches_opensim() {
-    assert_contact_within_tolerance(SimConfig::default());
+    assert_contact_within_tolerance(common::default_config());
 }
 
 /// The same with the rapier backend at 0.25-ms substeps.
@@ -182,7 +182,7 @@ fn contact_forward_simulation_matches_opensim_with_rapier() {
 fn reset_equilibrium_matches_opensim() {
     let fixture = Table::read("tests/fixtures/forward/contact.csv");
     let model = shared(thesis_model());
-    let mut sim = Sim::new(model.clone(), SimConfig::default()).expect("builds");
+    let mut sim = Sim::new(model.clone(), common::default_config()).expect("builds");
     sim.reset(&initial_state_from(&fixture, &model))
         .expect("reset");
     // OpenSim's equilibrium uses the state's speeds; so does ours (v = v₀ at reset).

@@ -548,7 +548,7 @@ fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
 /// `sphere_half_space_force` at rest, for every sphere of the thesis model (Simpson's rule).
 #[test]
 fn hertz_potential_integrates_the_contact_force() {
-    let sim = Sim::new(shared(passive_model(1.0)), SimConfig::default()).expect("builds");
+    let sim = Sim::new(shared(passive_model(1.0)), common::default_config()).expect("builds");
     for s in &sim.plan().spheres {
         let normal = Vector3::from(s.half_space.normal);
         let surface = Vector3::from(s.half_space.point);
@@ -580,7 +580,7 @@ fn hertz_potential_integrates_the_contact_force() {
 /// The default simulator (tfa backend, 5 × 2-ms substeps) creates no energy.
 #[test]
 fn passive_drops_create_no_energy() {
-    let worst = drop_every_case(SimConfig::default(), None)
+    let worst = drop_every_case(common::default_config(), None)
         .into_iter()
         .fold(f64::NEG_INFINITY, f64::max);
     assert!(
@@ -596,7 +596,7 @@ fn passive_drops_create_no_energy() {
 fn passive_drops_create_no_energy_rapier() {
     let config = SimConfig {
         dynamics: DynamicsBackend::Rapier,
-        ..SimConfig::default()
+        ..common::default_config()
     };
     let worst = drop_every_case(config, None)
         .into_iter()
@@ -613,7 +613,7 @@ fn passive_drops_create_no_energy_rapier() {
 /// gives back more than it stored) every case fails the check.
 #[test]
 fn an_energy_producing_contact_fails_the_check() {
-    let excesses = drop_every_case(SimConfig::default(), Some(SimConfig::default()));
+    let excesses = drop_every_case(common::default_config(), Some(common::default_config()));
     for (case, excess) in excesses.into_iter().enumerate() {
         assert!(
             excess > ALLOWED_EXCESS,

@@ -45,7 +45,7 @@ fn random_controls(model: &musculo::Model, rng: &mut SplitMix, out: &mut [f64]) 
 
 /// Runs `episodes` full episodes of random controls; returns the number of non-finite steps.
 fn run_episodes(model: Arc<musculo::Model>, first_seed: u64, episodes: usize) -> usize {
-    let mut sim = Sim::new(model.clone(), SimConfig::default()).expect("builds");
+    let mut sim = Sim::new(model.clone(), common::default_config()).expect("builds");
     let init = imitation_start(&model);
     let mut controls = vec![0.0; sim.plan().n_controls()];
     let mut failures = 0;
@@ -93,7 +93,7 @@ fn thousand_random_episodes_stay_finite() {
 fn same_seed_gives_bit_identical_states() {
     let model = shared(thesis_model());
     let trajectory = |seed: u64| {
-        let mut sim = Sim::new(model.clone(), SimConfig::default()).expect("builds");
+        let mut sim = Sim::new(model.clone(), common::default_config()).expect("builds");
         sim.reset(&imitation_start(&model)).expect("reset");
         let mut rng = SplitMix(seed);
         let mut controls = vec![0.0; sim.plan().n_controls()];
@@ -122,7 +122,7 @@ fn same_seed_gives_bit_identical_states() {
 #[test]
 fn bad_controls_are_errors_and_out_of_range_controls_are_clamped() {
     let model = shared(thesis_model());
-    let mut sim = Sim::new(model.clone(), SimConfig::default()).expect("builds");
+    let mut sim = Sim::new(model.clone(), common::default_config()).expect("builds");
     let n = sim.plan().n_controls();
     assert_eq!(n, 17);
     match sim.step(&vec![0.1; n - 1]) {
@@ -154,7 +154,7 @@ fn bad_controls_are_errors_and_out_of_range_controls_are_clamped() {
 /// A simulator restored from a snapshot continues bit-identically (PPO's resume relies on it).
 #[test]
 fn restored_snapshot_continues_bit_identically() {
-    snapshot_round_trip(SimConfig::default());
+    snapshot_round_trip(common::default_config());
 }
 
 /// The same with the rapier backend.
@@ -162,7 +162,7 @@ fn restored_snapshot_continues_bit_identically() {
 fn restored_rapier_snapshot_continues_bit_identically() {
     snapshot_round_trip(SimConfig {
         dynamics: DynamicsBackend::Rapier,
-        ..SimConfig::default()
+        ..common::default_config()
     });
 }
 
@@ -170,12 +170,12 @@ fn restored_rapier_snapshot_continues_bit_identically() {
 #[test]
 fn snapshot_of_another_backend_is_an_error() {
     let model = shared(thesis_model());
-    let tfa = Sim::new(model.clone(), SimConfig::default()).expect("builds");
+    let tfa = Sim::new(model.clone(), common::default_config()).expect("builds");
     let mut rapier = Sim::new(
         model,
         SimConfig {
             dynamics: DynamicsBackend::Rapier,
-            ..SimConfig::default()
+            ..common::default_config()
         },
     )
     .expect("builds");
@@ -224,7 +224,7 @@ fn every_imitation_frame_resets() {
     let model = shared(thesis_model());
     let motion = musculo::motion::Motion::read(&common::repo().join("data/175-FIX.csv"), &model)
         .expect("reads");
-    let mut sim = Sim::new(model.clone(), SimConfig::default()).expect("builds");
+    let mut sim = Sim::new(model.clone(), common::default_config()).expect("builds");
     for frame in 0..motion.n_frames() {
         let init = InitialState {
             coordinates: motion.frame(frame).to_vec(),
@@ -243,14 +243,14 @@ fn reset_is_independent_of_history() {
     let model = shared(thesis_model());
     let mut rng = SplitMix(11);
     let mut controls = vec![0.0; 17];
-    let mut used = Sim::new(model.clone(), SimConfig::default()).expect("builds");
+    let mut used = Sim::new(model.clone(), common::default_config()).expect("builds");
     used.reset(&imitation_start(&model)).expect("reset");
     for _ in 0..30 {
         random_controls(&model, &mut rng, &mut controls);
         used.step(&controls).expect("step");
     }
     used.reset(&imitation_start(&model)).expect("reset");
-    let mut fresh = Sim::new(model.clone(), SimConfig::default()).expect("builds");
+    let mut fresh = Sim::new(model.clone(), common::default_config()).expect("builds");
     fresh.reset(&imitation_start(&model)).expect("reset");
     for _ in 0..30 {
         random_controls(&model, &mut rng, &mut controls);
@@ -268,28 +268,28 @@ fn out_of_range_settings_are_named_errors() {
         (
             SimConfig {
                 substeps: 100_000_000,
-                ..SimConfig::default()
+                ..common::default_config()
             },
             "substeps = 100000000 (expected 1 to 1000)",
         ),
         (
             SimConfig {
                 substeps: 0,
-                ..SimConfig::default()
+                ..common::default_config()
             },
             "substeps = 0",
         ),
         (
             SimConfig {
                 control_dt: f64::NAN,
-                ..SimConfig::default()
+                ..common::default_config()
             },
             "control_dt = NaN",
         ),
         (
             SimConfig {
                 step_tolerance: -1.0,
-                ..SimConfig::default()
+                ..common::default_config()
             },
             "step_tolerance = -1",
         ),
@@ -305,7 +305,7 @@ fn out_of_range_settings_are_named_errors() {
     }
     let off = SimConfig {
         step_tolerance: f64::INFINITY,
-        ..SimConfig::default()
+        ..common::default_config()
     };
     assert!(Sim::new(model, off).is_ok(), "inf turns the halving off");
 }

@@ -6,7 +6,24 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use musculo::Model;
-use musculo::sim::InitialState;
+use musculo::sim::{InitialState, SimConfig, StepScheme};
+
+/// The simulator settings the fidelity tests run at: [`SimConfig::default`], with the step scheme
+/// taken from the environment variable `MUSCULO_STEP` (`dyadic` or `multirate`) where it is set, so
+/// that the whole family can be run with either scheme without loosening anything:
+/// `MUSCULO_STEP=multirate cargo test --release -p musculo --test sim_cases_opensim`.
+pub fn default_config() -> SimConfig {
+    let step = match std::env::var("MUSCULO_STEP").as_deref() {
+        Err(_) | Ok("") => SimConfig::default().step,
+        Ok("dyadic") => StepScheme::Dyadic,
+        Ok("multirate") => StepScheme::Multirate,
+        Ok(other) => panic!("MUSCULO_STEP = {other:?} (expected dyadic or multirate)"),
+    };
+    SimConfig {
+        step,
+        ..SimConfig::default()
+    }
+}
 
 /// Repository root.
 pub fn repo() -> PathBuf {
