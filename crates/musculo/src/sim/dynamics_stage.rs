@@ -69,3 +69,49 @@ pub(super) fn compute(plan: &SimPlan, data: &mut SimData) {
         }
     }
 }
+
+/// The generalized force (free order, into `out`) of the contact of the spheres
+/// [`super::MultiratePlan::fast_spheres`] (the prosthesis's foot) at the end of a piece of `h`, as the
+/// trapezoidal rule takes it: the force at the evaluated state, Σ J_Pᵀ F_P (as [`compute`] adds it to
+/// f), linearised to the corrected state, − Σ J_Pᵀ (D_P + (h/2) K_P) J_P δ, with δ (free order) the
+/// implicit kick's speed correction and D_P, K_P each sphere's damping and stiffness of [`compute`].
+pub(super) fn fast_contact_force(
+    plan: &SimPlan,
+    data: &SimData,
+    delta: &[f64],
+    h: f64,
+    out: &mut [f64],
+) {
+    out.fill(0.0);
+    let dynamics = &plan.dynamics;
+    for &k in &plan.multirate.fast_spheres {
+        let (force, point) = &data.sphere_forces[k];
+        if *force == Vector3::zeros() {
+            continue;
+        }
+        let sphere = &plan.spheres[k];
+        let normal = Vector3::from(sphere.half_space.normal);
+        let (d_normal, d_tangent) = data.sphere_damping[k];
+        let k_normal = data.sphere_stiffness[k];
+        let origin = data.kinematics.pose(sphere.body).translation;
+        let jacobian = data.kinematics.jacobian(&plan.kinematics, sphere.body);
+        // J_P δ, then the force at the corrected state.
+        let mut moved = Vector3::zeros();
+        for (i, &c) in jacobian.coordinates.iter().enumerate() {
+            if let Some(fi) = dynamics.free_index(c) {
+                let column = jacobian.linear[i] + jacobian.angular[i].cross(&(point - origin));
+                moved += column * delta[fi];
+            }
+        }
+        let along = normal.dot(&moved);
+        let tangential = moved - normal * along;
+        let corrected =
+            force - normal * ((d_normal + 0.5 * h * k_normal) * along) - tangential * d_tangent;
+        for (i, &c) in jacobian.coordinates.iter().enumerate() {
+            if let Some(fi) = dynamics.free_index(c) {
+                let column = jacobian.linear[i] + jacobian.angular[i].cross(&(point - origin));
+                out[fi] += column.dot(&corrected);
+            }
+        }
+    }
+}
