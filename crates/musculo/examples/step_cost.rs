@@ -11,6 +11,9 @@
 //! (body pieces, full evaluations, plus prosthesis sub-pieces, partial evaluations without muscles or
 //! paths; see `sim/integrate_stage.rs`).
 //!
+//! `MODE=iid|categorical|smooth` and `STEP=dyadic|multirate` select one of the runs (for
+//! `perf stat` / callgrind).
+//!
 //! ```text
 //! cargo run --release -p musculo --example step_cost
 //! ```
@@ -48,7 +51,12 @@ fn main() {
     for (mode, step) in ["iid", "categorical", "smooth"]
         .into_iter()
         .flat_map(|m| [(m, StepScheme::Dyadic), (m, StepScheme::Multirate)])
+        .filter(|(m, step)| {
+            let wanted = |var: &str, value: &str| std::env::var(var).map_or(true, |v| v == value);
+            wanted("MODE", m) && wanted("STEP", &format!("{step:?}").to_lowercase())
+        })
     {
+        let started = std::time::Instant::now();
         let config = SimConfig {
             step,
             ..SimConfig::default()
@@ -97,11 +105,13 @@ fn main() {
         let fast_rejected = sim.data().fast_pieces_rejected - fast_rejected_before;
         println!(
             "{mode:12} {step:9?} {steps:5} control steps, {:.1} full (body) piece evaluations per \
-             control step ({:.0} % rejected tries), {:.1} prosthesis sub-pieces ({:.0} % rejected)",
+             control step ({:.0} % rejected tries), {:.1} prosthesis sub-pieces ({:.0} % rejected), \
+             {:.0} µs per control step",
             evaluations as f64 / steps as f64,
             100.0 * rejected as f64 / evaluations as f64,
             fast as f64 / steps as f64,
-            100.0 * fast_rejected as f64 / fast.max(1) as f64
+            100.0 * fast_rejected as f64 / fast.max(1) as f64,
+            started.elapsed().as_secs_f64() * 1e6 / steps as f64
         );
     }
 }

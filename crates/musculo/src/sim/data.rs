@@ -130,23 +130,6 @@ pub(crate) struct MultirateScratch {
     /// The fast block's system matrix and right-hand side.
     pub(crate) system: Vec<f64>,
     pub(crate) solution: Vec<f64>,
-    /// The body block of the body piece's system matrix M + (H/2) D + (H²/4) K, factorised.
-    pub(crate) body_system: Vec<f64>,
-    /// The body piece's M_bf (body rows, fast columns; row-major).
-    pub(crate) mass_body_fast: Vec<f64>,
-    /// The fast speeds at the body piece's end.
-    pub(crate) coarse_fast_speeds: Vec<f64>,
-    /// Generalized force (free order) of the prosthesis's contact at the piece's start, at the body
-    /// piece's end, at the last sub-piece, and its trapezoidal integral over the sub-pieces.
-    pub(crate) contact_start: Vec<f64>,
-    pub(crate) contact_coarse_end: Vec<f64>,
-    pub(crate) contact_last: Vec<f64>,
-    pub(crate) contact_now: Vec<f64>,
-    /// The last sub-piece's speed correction (free order, zero on the body).
-    pub(crate) fast_delta: Vec<f64>,
-    pub(crate) contact_integral: Vec<f64>,
-    /// The body's speed correction (body order).
-    pub(crate) body_correction: Vec<f64>,
 }
 
 /// Everything a tfa-backend substep reads and changes, saved so a rejected substep can be redone.
@@ -272,20 +255,6 @@ impl SimData {
                 fast_activations: vec![0.0; plan.multirate.fast_actuators.len()],
                 system: vec![0.0; plan.multirate.fast_coordinates.len().pow(2)],
                 solution: vec![0.0; plan.multirate.fast_coordinates.len()],
-                body_system: vec![0.0; plan.multirate.body_free.len().pow(2)],
-                mass_body_fast: vec![
-                    0.0;
-                    plan.multirate.body_free.len()
-                        * plan.multirate.fast_free.len()
-                ],
-                coarse_fast_speeds: vec![0.0; plan.multirate.fast_free.len()],
-                contact_start: vec![0.0; n_f],
-                contact_coarse_end: vec![0.0; n_f],
-                contact_last: vec![0.0; n_f],
-                contact_now: vec![0.0; n_f],
-                fast_delta: vec![0.0; n_f],
-                contact_integral: vec![0.0; n_f],
-                body_correction: vec![0.0; plan.multirate.body_free.len()],
             },
             sphere_contacts: vec![ContactForce::default(); plan.spheres.len()],
             joint_space: JointSpaceData {

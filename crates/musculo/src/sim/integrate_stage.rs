@@ -197,12 +197,19 @@ pub(super) fn substep(plan: &SimPlan, data: &mut SimData, h: f64) -> (f64, f64) 
     (body_error, fast_error)
 }
 
+/// The body's tolerance in [`StepScheme::Multirate`], relative to [`super::SimConfig::step_tolerance`]
+/// (the prosthesis sub-pieces keep the tolerance itself). At 1 the OpenSim family fails
+/// (`imit_f0327_l_push_off` 1.72° on `ankle_angle_r`, `imit_f0624_r_push_off` 1.01° on `ankle_angle_l`,
+/// `simbody` contact): under [`StepScheme::Dyadic`] the body is refined wherever the prosthesis is, and
+/// those cases need that accuracy; 0.3 still fails the first (1.67°), 0.25 passes every case.
+pub const MULTIRATE_BODY_TOLERANCE_SCALE: f64 = 0.25;
+
 /// One substep of `h` by [`StepScheme::Multirate`] (module doc, "Multirate"): body pieces as in
 /// [`dyadic_substep`], but accepted, rejected and lengthened on the body's error estimate alone; where
 /// an accepted body piece's estimate over the fast coordinates exceeds `tolerance`, the fast
 /// coordinates are redone over that piece by [`subcycle_fast`].
 pub(super) fn multirate_substep(plan: &SimPlan, data: &mut SimData, h: f64, tolerance: f64) {
-    let body_tolerance = tolerance * std::env::var("MR_BODY").map_or(1.0, |v| v.parse().unwrap());
+    let body_tolerance = tolerance * MULTIRATE_BODY_TOLERANCE_SCALE;
     let end = 1usize << MAX_DEPTH;
     let mut position = 0;
     let mut wanted = data.halving_hint.min(MAX_DEPTH);
@@ -224,7 +231,8 @@ pub(super) fn multirate_substep(plan: &SimPlan, data: &mut SimData, h: f64, tole
             let checkpoint = std::mem::take(&mut data.checkpoint);
             checkpoint.restore(data);
             data.checkpoint = checkpoint;
-            wanted = depth + halvings_needed(body_error, body_tolerance).clamp(1, MAX_DEPTH - depth);
+            wanted =
+                depth + halvings_needed(body_error, body_tolerance).clamp(1, MAX_DEPTH - depth);
             continue;
         }
         if can_halve && !plan.multirate.fast_coordinates.is_empty() && !(fast_error <= tolerance) {
@@ -255,30 +263,8 @@ fn subcycle_fast(
     tolerance: f64,
 ) {
     let mr = &plan.multirate;
-    // What the body piece made of the prosthesis: its contact force at the piece's end, its speeds,
-    // and the coupling matrices there.
-    let mut contact = std::mem::take(&mut data.multirate.contact_coarse_end);
-    dynamics_stage::fast_contact_force(plan, data, &data.joint_space.solution, big, &mut contact);
-    data.multirate.contact_coarse_end = contact;
-    let n = plan.dynamics.n_free();
-    let (nb, nf) = (mr.body_free.len(), mr.fast_free.len());
-    let js = &data.joint_space;
-    let scratch = &mut data.multirate;
-    for (a, &i) in mr.body_free.iter().enumerate() {
-        for (b, &j) in mr.body_free.iter().enumerate() {
-            let k = i * n + j;
-            scratch.body_system[a * nb + b] =
-                js.mass[k] + 0.5 * big * js.damping[k] + 0.25 * big * big * js.stiffness[k];
-        }
-        for (b, &j) in mr.fast_free.iter().enumerate() {
-            scratch.mass_body_fast[a * nf + b] = js.mass[i * n + j];
-        }
-    }
-    for (v, &c) in scratch.coarse_fast_speeds.iter_mut().zip(&mr.fast_coordinates) {
-        *v = data.qdot[c];
-    }
-    let body_factorised = cholesky_in_place(&mut scratch.body_system, nb).is_ok();
     // The body piece's end state; the fast coordinates back to the piece's start.
+    let scratch = &mut data.multirate;
     scratch.end_q.copy_from_slice(&data.q);
     scratch.end_qdot.copy_from_slice(&data.qdot);
     scratch.end_qdot_half.copy_from_slice(&data.qdot_half);
@@ -293,23 +279,6 @@ fn subcycle_fast(
     for &a in &mr.fast_actuators {
         data.actuators[a].activation = start.actuator_activations[a];
     }
-    // The prosthesis's contact at the piece's start.
-    for &c in &mr.body_coordinates {
-        data.q[c] = start.q[c];
-        data.qdot[c] = start.qdot[c];
-    }
-    plan.kinematics.update(&data.q, &mut data.kinematics);
-    plan.kinematics
-        .body_velocities(&data.kinematics, &data.qdot, &mut data.body_velocities);
-    contact_stage::compute(plan, data);
-    let mut contact = std::mem::take(&mut data.multirate.contact_start);
-    let mut zero = std::mem::take(&mut data.multirate.contact_now);
-    zero.fill(0.0);
-    dynamics_stage::fast_contact_force(plan, data, &zero, 0.0, &mut contact);
-    data.multirate.contact_now = zero;
-    data.multirate.contact_last.copy_from_slice(&contact);
-    data.multirate.contact_start = contact;
-    data.multirate.contact_integral.fill(0.0);
     // Positions in units of the shortest piece; the body piece is 2^(MAX_DEPTH − body_depth) of them.
     let end = 1usize << (MAX_DEPTH - body_depth);
     let mut position = 0;
@@ -331,56 +300,16 @@ fn subcycle_fast(
             wanted = depth + halvings_needed(error, tolerance).clamp(1, MAX_DEPTH - depth);
             continue;
         }
-        // ∫ of the prosthesis's contact force, trapezoidal over the accepted sub-pieces.
-        let h = big * length as f64 / end as f64;
-        let mut now = std::mem::take(&mut data.multirate.contact_now);
-        let mut delta = std::mem::take(&mut data.multirate.fast_delta);
-        delta.fill(0.0);
-        for (a, &i) in mr.fast_free.iter().enumerate() {
-            delta[i] = data.multirate.solution[a];
-        }
-        dynamics_stage::fast_contact_force(plan, data, &delta, h, &mut now);
-        data.multirate.fast_delta = delta;
-        let scratch = &mut data.multirate;
-        for ((integral, last), &x) in scratch
-            .contact_integral
-            .iter_mut()
-            .zip(scratch.contact_last.iter_mut())
-            .zip(&now)
-        {
-            *integral += 0.5 * h * (*last + x);
-            *last = x;
-        }
-        scratch.contact_now = now;
         position += length;
         wanted = depth;
         if depth > body_depth + 1 && error * 2f64.powf(ERROR_ORDER) <= tolerance {
             wanted = depth - 1;
         }
     }
-    // The body's momentum balance with the prosthesis's fine trajectory instead of the body piece's:
-    // (M_bb + (H/2) D_bb + (H²/4) K_bb) Δv_b = −M_bf (v_f − v_f,coarse) + ∫ c_b − (H/2)(c_b0 + c_b1,coarse),
-    // c the prosthesis's contact force; q_b gets the trapezoidal share (H/2) Δv_b.
-    let scratch = &mut data.multirate;
-    for (a, &i) in mr.body_free.iter().enumerate() {
-        let mut r = scratch.contact_integral[i]
-            - 0.5 * big * (scratch.contact_start[i] + scratch.contact_coarse_end[i]);
-        for (b, &c) in mr.fast_coordinates.iter().enumerate() {
-            r -= scratch.mass_body_fast[a * nf + b] * (data.qdot[c] - scratch.coarse_fast_speeds[b]);
-        }
-        scratch.body_correction[a] = r;
-    }
-    if std::env::var("MR_NOCORR").is_ok() {
-        scratch.body_correction.fill(0.0);
-    } else if body_factorised {
-        cholesky_solve_in_place(&scratch.body_system, nb, &mut scratch.body_correction);
-    } else {
-        scratch.body_correction.fill(f64::NAN);
-    }
-    for (a, &c) in mr.body_coordinates.iter().enumerate() {
-        let dv = scratch.body_correction[a];
-        data.q[c] = scratch.end_q[c] + 0.5 * big * dv;
-        data.qdot[c] = scratch.end_qdot[c] + dv;
+    let scratch = &data.multirate;
+    for &c in &mr.body_coordinates {
+        data.q[c] = scratch.end_q[c];
+        data.qdot[c] = scratch.end_qdot[c];
         data.qdot_half[c] = scratch.end_qdot_half[c];
         data.qddot[c] = scratch.end_qddot[c];
     }

@@ -147,7 +147,7 @@ impl SimPlan {
             .chain(model.actuators.iter().map(|a| a.name.clone()))
             .collect();
         let dynamics = JointSpaceDynamics::new(&model, &kinematics);
-        let multirate = MultiratePlan::new(&model, &kinematics, &dynamics, &limits, &spheres);
+        let multirate = MultiratePlan::new(&model, &kinematics, &dynamics, &limits);
         Ok(SimPlan {
             multirate,
             dynamics,
@@ -202,11 +202,6 @@ pub struct MultiratePlan {
     pub fast_actuators: Vec<usize>,
     /// Indices into [`SimPlan::limits`] of the limit forces on fast coordinates.
     pub fast_limits: Vec<usize>,
-    /// Free indices of the body coordinates.
-    pub body_free: Vec<usize>,
-    /// Indices into [`SimPlan::spheres`] of the spheres of every foot (HuntCrossleyForce) with a
-    /// sphere a fast coordinate moves: the prosthesis's contact, re-evaluated in its sub-pieces.
-    pub fast_spheres: Vec<usize>,
 }
 
 impl MultiratePlan {
@@ -215,7 +210,6 @@ impl MultiratePlan {
         kinematics: &Kinematics,
         dynamics: &JointSpaceDynamics,
         limits: &[CoordinateLimit],
-        spheres: &[ContactSphere],
     ) -> MultiratePlan {
         let n = model.coordinates.len();
         let mut muscle_dependent = vec![false; n];
@@ -253,21 +247,7 @@ impl MultiratePlan {
             .map(|(&c, _)| c)
             .collect();
         let is_fast_coordinate = |c: CoordinateIndex| fast_coordinates.contains(&c);
-        let fast_feet: Vec<usize> = spheres
-            .iter()
-            .filter(|s| {
-                kinematics
-                    .body_coordinates(s.body)
-                    .iter()
-                    .any(|&c| is_fast_coordinate(c))
-            })
-            .map(|s| s.foot)
-            .collect();
         MultiratePlan {
-            body_free: (0..free.len()).filter(|&i| !is_fast[i]).collect(),
-            fast_spheres: (0..spheres.len())
-                .filter(|&k| fast_feet.contains(&spheres[k].foot))
-                .collect(),
             fast_free: (0..free.len()).filter(|&i| is_fast[i]).collect(),
             body_coordinates: free
                 .iter()
