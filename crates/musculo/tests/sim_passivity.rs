@@ -86,7 +86,9 @@ use musculo::forces::contact::{SphereState, penetration_depth, sphere_half_space
 use musculo::forces::{CoordinateLimitParams, limit_force};
 use musculo::kinematics::KinematicsState;
 use musculo::motion::Motion;
-use musculo::sim::{DynamicsBackend, InitialState, Sim, SimConfig, SimPlan, StepStatus};
+use musculo::sim::{
+    DynamicsBackend, InitialState, Sim, SimConfig, SimPlan, StepScheme, StepStatus,
+};
 use nalgebra::{Matrix3, Vector3};
 
 /// Largest allowed rise of the total mechanical energy above its start, as a fraction of the start
@@ -463,7 +465,12 @@ fn leaving_ground(sim: &Sim) -> bool {
 /// Every pose from every height with `config` (and with `fault`, see [`release_and_measure`]); prints one line per
 /// case and returns every case's in-domain worst excess relative to E₀.
 fn drop_every_case(config: SimConfig, fault: Option<SimConfig>) -> Vec<f64> {
-    let mut sim = Sim::new(shared(passive_model(1.0)), config).expect("builds");
+    drop_every_case_of(passive_model(1.0), config, fault)
+}
+
+/// [`drop_every_case`] with another conservative model than [`passive_model`].
+fn drop_every_case_of(model: Model, config: SimConfig, fault: Option<SimConfig>) -> Vec<f64> {
+    let mut sim = Sim::new(shared(model), config).expect("builds");
     let mut faulty = fault.map(|c| Sim::new(shared(passive_model(2.0)), c).expect("builds"));
     let label = match (config.dynamics, fault.is_some()) {
         (_, true) => "fault: Hertz force ×2 while leaving the ground",
@@ -589,6 +596,41 @@ fn passive_drops_create_no_energy() {
         100.0 * worst,
         100.0 * ALLOWED_EXCESS
     );
+}
+
+/// The passive model with the two prosthesis actuators kept idle (activation 0 from the start, controls
+/// 0, so they apply no force): the simulator sees actuated coordinates no muscle crosses, which
+/// [`StepScheme::Multirate`] sub-cycles; with either step scheme no energy is created.
+#[test]
+fn passive_drops_create_no_energy_with_idle_prosthesis_actuators() {
+    let mut model = passive_model(1.0);
+    model.actuators = thesis_model().actuators;
+    for actuator in &mut model.actuators {
+        if let Some(activation) = &mut actuator.params.activation {
+            activation.default_activation = 0.0;
+        }
+    }
+    for step in [StepScheme::Dyadic, StepScheme::Multirate] {
+        let config = SimConfig {
+            step,
+            ..common::default_config()
+        };
+        let sim = Sim::new(shared(model.clone()), config).expect("builds");
+        assert_eq!(
+            sim.plan().multirate.fast_coordinates.len(),
+            2,
+            "the prosthetic knee and ankle are the fast coordinates"
+        );
+        let worst = drop_every_case_of(model.clone(), config, None)
+            .into_iter()
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            worst <= ALLOWED_EXCESS,
+            "{step:?}: the energy rose {:.3} % above its start (allowed {:.1} %)",
+            100.0 * worst,
+            100.0 * ALLOWED_EXCESS
+        );
+    }
 }
 
 /// The rapier backend at the same default step creates no energy.
