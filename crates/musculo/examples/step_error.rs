@@ -5,14 +5,16 @@
 //! cargo run --release -p musculo --example step_error -- [substeps] [reference substeps] [cases]
 //! ```
 //! Prints per case the worst rotational RMS difference (°), pelvis translation RMS (mm) and the per-foot
-//! horizontal / vertical GRF impulse difference as a share of m·g·T.
+//! horizontal / vertical GRF impulse difference as a share of m·g·T. `STEP=multirate` runs the
+//! tested simulator with `StepScheme::Multirate` (the reference stays dyadic); the cost printed is
+//! full (body) piece evaluations per control step.
 
 use std::path::Path;
 use std::sync::Arc;
 
 use musculo::Model;
 use musculo::motion::Motion;
-use musculo::sim::{ContactModel, InitialState, Sim, SimConfig};
+use musculo::sim::{ContactModel, InitialState, Sim, SimConfig, StepScheme};
 
 /// Deterministic xorshift64* stream in [0, 1).
 struct Stream(u64);
@@ -81,6 +83,12 @@ fn main() {
     let tol: f64 = std::env::var("TOL").map_or(musculo::sim::DEFAULT_STEP_TOLERANCE, |r| {
         r.parse().expect("TOL")
     });
+    // The step scheme under test (`STEP=multirate`); the reference is always dyadic.
+    let step = match std::env::var("STEP").as_deref() {
+        Ok("multirate") => StepScheme::Multirate,
+        Ok("dyadic") | Err(_) => StepScheme::Dyadic,
+        Ok(other) => panic!("STEP = {other:?} (expected dyadic or multirate)"),
+    };
     let mode: u32 = std::env::var("MODE").map_or(0, |r| r.parse().expect("MODE"));
     let raise: f64 = std::env::var("RAISE").map_or(0.0, |r| r.parse().expect("RAISE in m"));
     let mg_t = model.total_mass() * 9.80665 * 0.3;
@@ -114,14 +122,20 @@ fn main() {
                 coordinates,
                 speeds: motion.frame_speeds(frame).expect("speeds").to_vec(),
             };
-            let config = |s, step_tolerance| SimConfig {
+            let config = |s, step_tolerance, step| SimConfig {
                 substeps: s,
                 contact,
                 step_tolerance,
+                step,
                 ..SimConfig::default()
             };
-            let a = run(&model, config(substeps, tol), &init, &controls);
-            let b = run(&model, config(reference, 1e-6), &init, &controls);
+            let a = run(&model, config(substeps, tol, step), &init, &controls);
+            let b = run(
+                &model,
+                config(reference, 1e-6, StepScheme::Dyadic),
+                &init,
+                &controls,
+            );
             let mut rot: f64 = 0.0;
             let mut worst_c = "";
             let mut trans: f64 = 0.0;

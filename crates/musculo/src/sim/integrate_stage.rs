@@ -37,6 +37,42 @@
 //! controls (7 % of them rejected tries), ≈ 12 under smooth ones; the recursive halving this
 //! replaced needed 35.5 (29 % rejected) and 13.5 for the same tolerance on every piece.
 //!
+//! # Multirate ([`multirate_substep`], [`StepScheme::Multirate`]; not the default)
+//!
+//! The free coordinates are split ([`super::MultiratePlan`]) into the prosthesis f (actuated, moved by
+//! no muscle's path: `knee_angle_l`, `ankle_angle_l`) and the body b (the other 12). A body piece of
+//! length H is the trapezoidal piece above over all 14 coordinates, muscles and paths included, but it
+//! is accepted, redone shorter or lengthened on the body's estimate max_b H|δ_b| alone, against
+//! [`MULTIRATE_BODY_TOLERANCE_SCALE`] × tolerance. Where its prosthesis estimate max_f H|δ_f| exceeds
+//! the tolerance, the prosthesis is redone over [0, H] ([`subcycle_fast`]) in dyadic sub-pieces of
+//! H/2ᵏ (total depth ≤ [`MAX_DEPTH`]) under the same controller and the tolerance itself. This is the
+//! multirate refinement of Savcenco, Hundsdorfer & Verwer (BIT 47, 2007, 137–155): a global step,
+//! then only the components whose error is too large are re-integrated on the finer level, the
+//! others given by interpolation of the coarse step. In a sub-piece [s, s + h] of the piece:
+//!
+//! ```text
+//! body:  q_b(τ), q̇_b(τ)  the cubic Hermite interpolant of the piece's (q_b, q̇_b) at 0 and H, τ = (s+h)/H
+//!        a_b(τ) = (1 − τ) a_b(0) + τ a_b(H)
+//! fast:  v½ = v_f + (h/2) a_f,  q_f,pred = q_f + h v½,  v_f,pred = v½ + (h/2) a_f
+//!        kinematics, actuator activations, limit, actuator and contact forces, M, c, D, K at
+//!        (q_b(τ), q_f,pred; q̇_b(τ), v_f,pred)
+//!        (M_ff + (h/2) D_ff + (h²/4) K_ff) δ_f = (h/2) (f_f − M_fb a_b(τ) − M_ff a_f)
+//!        v_f' = v_f,pred + δ_f,  q_f' = q_f,pred + (h/2) δ_f,  a_f' = 2 (v_f' − v½) / h
+//! ```
+//!
+//! i.e. the fast rows of M q̈ = f with the body's accelerations given (the body is prescribed, as in
+//! the "slowest first" multirate schemes of Gear & Wells, BIT 24, 1984), the same trapezoidal rule
+//! with the same implicit stiffness and damping on the fast block. For trapezoidal data the Hermite
+//! interpolant is exactly the quadratic of constant acceleration (q₁ − q₀ = H (q̇₀ + q̇₁)/2). At the
+//! end the body is put back to its piece's end state: the body sees the prosthesis through the body
+//! piece only (one-way refinement, as in Savcenco et al.). No muscle, path or muscle state is
+//! evaluated in a sub-piece (none depends on f), and no new state is carried between pieces: the
+//! first sub-piece's depth follows from the body piece's prosthesis estimate, so snapshots are
+//! unchanged. A sub-piece costs ≈ 58 k instructions against ≈ 122 k for a full piece (measured,
+//! `examples/step_cost.rs` under callgrind). `docs/simulator_fidelity.md` ("Session 9") has the
+//! measurements: it meets the OpenSim family only with the body's tolerance tightened to 0.25 × the
+//! tolerance, and then it is not faster than the dyadic step under smooth controls.
+//!
 //! Every force is a function of the state, so the a' of one substep is the a of the next (one force
 //! and mass-matrix evaluation per substep); a control change only changes the activation rates.
 //! At the end of each control step the reported quantities are evaluated at the final (q', v')
@@ -235,7 +271,10 @@ pub(super) fn multirate_substep(plan: &SimPlan, data: &mut SimData, h: f64, tole
                 depth + halvings_needed(body_error, body_tolerance).clamp(1, MAX_DEPTH - depth);
             continue;
         }
-        if can_halve && !plan.multirate.fast_coordinates.is_empty() && !(fast_error <= tolerance) {
+        if can_halve
+            && !plan.multirate.fast_coordinates.is_empty()
+            && (fast_error > tolerance || fast_error.is_nan())
+        {
             let first = depth + halvings_needed(fast_error, tolerance).clamp(1, MAX_DEPTH - depth);
             subcycle_fast(plan, data, piece, depth, first, tolerance);
         }
@@ -294,7 +333,7 @@ fn subcycle_fast(
         }
         let length = 1usize << (MAX_DEPTH - depth);
         let error = fast_piece(plan, data, big, position, length, end);
-        if can_halve && !(error <= tolerance) {
+        if can_halve && (error > tolerance || error.is_nan()) {
             data.fast_pieces_rejected += 1;
             restore_fast(plan, data);
             wanted = depth + halvings_needed(error, tolerance).clamp(1, MAX_DEPTH - depth);
@@ -318,7 +357,12 @@ fn subcycle_fast(
 /// Saves the fast coordinates' integration state before a sub-piece.
 fn save_fast(plan: &SimPlan, data: &mut SimData) {
     let mr = &plan.multirate;
-    for (saved, &c) in data.multirate.fast_saved.iter_mut().zip(&mr.fast_coordinates) {
+    for (saved, &c) in data
+        .multirate
+        .fast_saved
+        .iter_mut()
+        .zip(&mr.fast_coordinates)
+    {
         *saved = [data.q[c], data.qdot[c], data.qdot_half[c], data.qddot[c]];
     }
     for (saved, &a) in data
@@ -337,7 +381,12 @@ fn restore_fast(plan: &SimPlan, data: &mut SimData) {
     for (saved, &c) in data.multirate.fast_saved.iter().zip(&mr.fast_coordinates) {
         [data.q[c], data.qdot[c], data.qdot_half[c], data.qddot[c]] = *saved;
     }
-    for (saved, &a) in data.multirate.fast_activations.iter().zip(&mr.fast_actuators) {
+    for (saved, &a) in data
+        .multirate
+        .fast_activations
+        .iter()
+        .zip(&mr.fast_actuators)
+    {
         data.actuators[a].activation = *saved;
     }
 }
@@ -406,7 +455,8 @@ fn fast_piece(
         let actuator = &plan.model.actuators[a];
         if let Some(activation) = &actuator.params.activation {
             let state = &mut data.actuators[a];
-            state.activation = actuator_activation_step(activation, state.activation, state.control, h);
+            state.activation =
+                actuator_activation_step(activation, state.activation, state.control, h);
         }
     }
     force_stage::compute_fast(plan, data);

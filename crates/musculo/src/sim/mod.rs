@@ -82,9 +82,9 @@ use std::fmt;
 use std::sync::Arc;
 
 pub use data::{ActuatorState, FootForce, JointSpaceData, SimData};
+pub use integrate_stage::MULTIRATE_BODY_TOLERANCE_SCALE;
 pub(crate) use plan::contact_spheres;
 pub use plan::{BackendPlan, ContactSphere, CoordinateLimit, MultiratePlan, RapierPlan, SimPlan};
-pub use integrate_stage::MULTIRATE_BODY_TOLERANCE_SCALE;
 pub use snapshot::{RapierSnapshot, SimSnapshot};
 
 use crate::model::Model;
