@@ -5,7 +5,9 @@ mod common;
 use std::sync::Arc;
 
 use common::{Table, shared, thesis_model};
-use musculo::sim::{DynamicsBackend, InitialState, Sim, SimConfig, SimError, StepStatus};
+use musculo::sim::{
+    DynamicsBackend, InitialState, Sim, SimConfig, SimError, StepScheme, StepStatus,
+};
 
 /// Steps of the shipped imitation data's episodes (1050 × 10 ms).
 const EPISODE_STEPS: usize = 1050;
@@ -157,6 +159,33 @@ fn restored_snapshot_continues_bit_identically() {
     snapshot_round_trip(common::default_config());
 }
 
+/// The same with the multirate step (whatever `MUSCULO_STEP` says), which must have sub-cycled the
+/// prosthesis on the way.
+#[test]
+fn restored_multirate_snapshot_continues_bit_identically() {
+    let fast = snapshot_round_trip(SimConfig {
+        step: StepScheme::Multirate,
+        ..common::default_config()
+    });
+    assert!(fast > 0, "no prosthesis sub-piece was evaluated");
+}
+
+/// The multirate step's fast coordinates in the thesis model are the prosthetic knee and ankle, found
+/// from the model (actuated, crossed by no muscle).
+#[test]
+fn multirate_fast_coordinates_are_the_prosthesis() {
+    let model = shared(thesis_model());
+    let sim = Sim::new(model.clone(), common::default_config()).expect("builds");
+    let names: Vec<&str> = sim
+        .plan()
+        .multirate
+        .fast_coordinates
+        .iter()
+        .map(|&c| model.coordinates[c].name.as_str())
+        .collect();
+    assert_eq!(names, ["knee_angle_l", "ankle_angle_l"]);
+}
+
 /// The same with the rapier backend.
 #[test]
 fn restored_rapier_snapshot_continues_bit_identically() {
@@ -186,7 +215,8 @@ fn snapshot_of_another_backend_is_an_error() {
     );
 }
 
-fn snapshot_round_trip(config: SimConfig) {
+/// Returns the prosthesis sub-pieces the original evaluated (multirate step).
+fn snapshot_round_trip(config: SimConfig) -> u64 {
     let model = shared(thesis_model());
     let mut original = Sim::new(model.clone(), config).expect("builds");
     original.reset(&imitation_start(&model)).expect("reset");
@@ -215,6 +245,7 @@ fn snapshot_round_trip(config: SimConfig) {
         assert_eq!(a.fibre_lengths, b.fibre_lengths);
         assert_eq!(a.feet, b.feet);
     }
+    original.data().fast_pieces_evaluated
 }
 
 /// Every frame of the imitation data is a valid reset state (muscle equilibrium included: where
