@@ -39,6 +39,11 @@
 //! - `tests/sim_opensim.rs` (airborne and contact from frame 0): 0.27° airborne, vertical GRF impulse
 //!   0.10 % / 0.03 % (right / left), pelvis height 0.29 mm.
 //!
+//! [`StepScheme::Multirate`] (not the default) sub-cycles the prosthetic knee and ankle inside the
+//! body's pieces; it meets the same family only with the body's tolerance tightened
+//! ([`MULTIRATE_BODY_TOLERANCE_SCALE`]) and is then no cheaper (`docs/simulator_fidelity.md`,
+//! session 9).
+//!
 //! Cost: ≈ 12 piece evaluations per control step under smooth excitations, ≈ 26 under random
 //! per-step excitations (the prosthesis slamming into its limits; `examples/step_cost.rs`); `tfa
 //! bench` measures it. The rapier backend is first order (symplectic Euler with implicit Coriolis terms): at
