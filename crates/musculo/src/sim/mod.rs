@@ -115,8 +115,9 @@ pub struct SimConfig {
     /// turns the adaptive halving off. Default [`DEFAULT_STEP_TOLERANCE`].
     #[serde(default = "default_step_tolerance")]
     pub step_tolerance: f64,
-    /// How the tfa backend cuts a substep into pieces. Default [`StepScheme::Dyadic`].
-    #[serde(default)]
+    /// How the tfa backend cuts a substep into pieces. Default [`StepScheme::Dyadic`] (left out of
+    /// stored configurations, which older builds then still read).
+    #[serde(default, skip_serializing_if = "StepScheme::is_dyadic")]
     pub step: StepScheme,
 }
 
@@ -133,6 +134,13 @@ pub enum StepScheme {
     /// piece on their own dyadic pieces, with their limit, actuator and contact forces re-evaluated
     /// and the body's coordinates interpolated along its piece (`integrate_stage`, "Multirate").
     Multirate,
+}
+
+impl StepScheme {
+    /// Whether this is the default [`StepScheme::Dyadic`].
+    pub fn is_dyadic(&self) -> bool {
+        *self == StepScheme::Dyadic
+    }
 }
 
 /// Largest [`SimConfig::substeps`] accepted (10-µs substeps at the default control step; more only
