@@ -4,7 +4,10 @@
     python3 tools/opensim_rollout.py run --policy policy.json --csv os.csv --mot os.mot
     python3 tools/opensim_rollout.py check --policy policy.json --steps tfa.csv
 
-``run``: one deterministic (argmax) episode of the thesis environment in OpenSim, with osim-rl
+``run``: one deterministic (argmax) episode — or with ``--sample SEED`` one sampled episode, each
+actuator's category drawn from the softmax of its logits (numpy's PCG64 seeded with SEED; tfa's
+own sampling stream differs, so sampled episodes compare as distributions, not one by one) — of
+the thesis environment in OpenSim, with osim-rl
 semantics (``osim/env/osim.py``): a ``PrescribedController`` holds one ``Constant`` per actuator,
 the constants are set to the policy's controls before each 10-ms step, and one Manager
 (RungeKuttaMerson, integrator accuracy 5e-5 — osim-rl's ``OsimModel`` default, which the thesis
@@ -195,13 +198,19 @@ class Policy:
                 x = np.maximum(x, 0.0)
         return x
 
-    def act(self, obs) -> tuple[np.ndarray, float]:
-        """(applied argmax controls, smallest gap between an actuator's best and runner-up logit)."""
+    def act(self, obs, rng: np.random.Generator | None = None) -> tuple[np.ndarray, float]:
+        """(applied controls, smallest gap between an actuator's best and runner-up logit): argmax,
+        or with ``rng`` each actuator's category drawn from the softmax of its logits."""
         z = self.logits(obs).reshape(len(self.actuators), self.categories)
         best = np.argmax(z, axis=1)  # first maximum, like tfa
         top = z[np.arange(len(best)), best]
         rest = np.where(np.eye(self.categories, dtype=bool)[best], -np.inf, z)
         gap = float(np.min(top - rest.max(axis=1)))
+        if rng is not None:
+            p = np.exp(z - z.max(axis=1, keepdims=True))
+            p /= p.sum(axis=1, keepdims=True)
+            u = rng.random(len(best))
+            best = np.minimum((np.cumsum(p, axis=1) < u[:, None]).sum(axis=1), self.categories - 1)
         # tfa's environment takes f32 actions (gait_env::Policy) and the simulator clamps them to
         # the control range, so the applied control is the category value rounded to f32, clamped
         # (f32(0.01) < 0.01 becomes 0.01 again).
@@ -404,8 +413,9 @@ def run_main(args) -> int:
     mot = [episode.mot_row()]
     status, total, ties = "running", 0.0, 0
     limit = args.steps or episode.limit
+    rng = None if args.sample is None else np.random.default_rng(args.sample)
     while status == "running" and episode.steps < limit:
-        controls, gap = policy.act(obs)
+        controls, gap = policy.act(obs, rng)
         ties += gap < TIE_GAP
         status, terms = episode.step(controls)
         if terms is None:
@@ -425,8 +435,10 @@ def run_main(args) -> int:
     write_text(args.csv.with_name(args.csv.name + ".config.toml"),
                policy.doc["environment"]["config_toml"]
                + f"\n# tools/opensim_rollout.py\n[opensim]\nintegrator = \"RungeKuttaMerson\"\n"
-               f"integrator_accuracy = {args.accuracy}\npolicy = \"{args.policy}\"\n")
-    print(f"OpenSim episode: length {episode.steps}, return {total:.4f}, {status}; "
+               f"integrator_accuracy = {args.accuracy}\npolicy = \"{args.policy}\"\n"
+               + ("actions = \"argmax\"\n" if rng is None else f"actions = \"sampled\"\nsample_seed = {args.sample}\n"))
+    actions = "argmax" if rng is None else f"sampled, seed {args.sample}"
+    print(f"OpenSim episode ({actions}): length {episode.steps}, return {total:.4f}, {status}; "
           f"{ties} step(s) with a logit near-tie (< {TIE_GAP}); {args.csv}")
     return 0
 
@@ -496,11 +508,13 @@ def check_rewards(policy: Policy, path: Path, rows: list[dict]) -> int:
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="one deterministic OpenSim episode")
+    run = sub.add_parser("run", help="one OpenSim episode (argmax, or sampled with --sample)")
     run.add_argument("--policy", type=Path, required=True, help="`tfa export-policy` JSON")
     run.add_argument("--csv", type=Path, required=True, help="per-step CSV (tfa record --csv columns)")
     run.add_argument("--mot", type=Path, help="OpenSim motion file of the episode")
     run.add_argument("--steps", type=int, default=0, help="stop after this many steps (0: the episode limit)")
+    run.add_argument("--sample", type=int, metavar="SEED",
+                     help="sample each actuator's category from its softmax (seeded) instead of argmax")
     run.add_argument("--accuracy", type=float, default=INTEGRATOR_ACCURACY,
                      help=f"integrator accuracy (default {INTEGRATOR_ACCURACY}, the thesis environment's)")
     check = sub.add_parser("check", help="numpy actions against a `tfa record --csv` file")
