@@ -88,3 +88,27 @@ fn repeated_steps_end_episodes_only_where_the_lever_is_on() {
     assert!(!protocol.contains("terminated:repeated_step"), "{protocol}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The committed reduced-observation policy (no muscle data in its observation) walks from frame 0
+/// too: 4 episodes, the same guard as the complete one's (its README: 941 ± 230 over 50 episodes).
+#[test]
+fn committed_reduced_policy_walks_from_frame_zero() {
+    let out = std::env::temp_dir().join(format!("tfa-policies-reduced-{}", std::process::id()));
+    let run = repo().join("models/policies/reduced");
+    let stdout = ok(&[
+        "eval",
+        "--run",
+        run.to_str().unwrap(),
+        "--episodes",
+        "4",
+        "--cycles",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let length = mean_length(&stdout);
+    assert!(length >= 500.0, "mean length {length}\n{stdout}");
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(summary.contains("observation `reduced`"), "{summary}");
+    std::fs::remove_dir_all(&out).unwrap();
+}
