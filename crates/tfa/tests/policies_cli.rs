@@ -16,10 +16,11 @@ fn mean_length(stdout: &str) -> f64 {
     after.split_whitespace().next().unwrap().parse().unwrap()
 }
 
-#[test]
-fn committed_complete_policy_walks_from_frame_zero() {
-    let out = std::env::temp_dir().join(format!("tfa-policies-{}", std::process::id()));
-    let run = repo().join("models/policies/complete");
+/// Evaluates `models/policies/<name>` over 4 episodes from the clone; its mean length must be at
+/// least 500 steps and its summary must name the observation `name`.
+fn walks_from_frame_zero(name: &str) {
+    let out = std::env::temp_dir().join(format!("tfa-policies-{name}-{}", std::process::id()));
+    let run = repo().join("models/policies").join(name);
     let stdout = ok(&[
         "eval",
         "--run",
@@ -31,14 +32,28 @@ fn committed_complete_policy_walks_from_frame_zero() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    // The README's 50-episode mean is above 900 steps; 4 episodes of a policy that stopped walking
-    // (the six-lever policy before fine-tuning: 159 ± 8 from the old reference's frame 0) stay far
-    // below 500.
     let length = mean_length(&stdout);
-    assert!(length >= 500.0, "mean length {length}\n{stdout}");
+    assert!(length >= 500.0, "{name}: mean length {length}\n{stdout}");
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
-    assert!(summary.contains("observation `complete`"), "{summary}");
+    assert!(
+        summary.contains(&format!("observation `{name}`")),
+        "{summary}"
+    );
     std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// The README's 50-episode mean is above 900 steps; 4 episodes of a policy that stopped walking (the
+/// six-lever policy before fine-tuning: 159 ± 8 from the old reference's frame 0) stay far below 500.
+#[test]
+fn committed_complete_policy_walks_from_frame_zero() {
+    walks_from_frame_zero("complete");
+}
+
+/// The reduced-observation policy (no muscle data in its observation; its README: 941 ± 230 over 50
+/// episodes).
+#[test]
+fn committed_reduced_policy_walks_from_frame_zero() {
+    walks_from_frame_zero("reduced");
 }
 
 /// Lever 8 (`[episode] terminate_on_repeated_step`, `configs/walk_finetune_steps_env.toml`): the
@@ -87,28 +102,4 @@ fn repeated_steps_end_episodes_only_where_the_lever_is_on() {
     let protocol = statuses(false);
     assert!(!protocol.contains("terminated:repeated_step"), "{protocol}");
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-/// The committed reduced-observation policy (no muscle data in its observation) walks from frame 0
-/// too: 4 episodes, the same guard as the complete one's (its README: 941 ± 230 over 50 episodes).
-#[test]
-fn committed_reduced_policy_walks_from_frame_zero() {
-    let out = std::env::temp_dir().join(format!("tfa-policies-reduced-{}", std::process::id()));
-    let run = repo().join("models/policies/reduced");
-    let stdout = ok(&[
-        "eval",
-        "--run",
-        run.to_str().unwrap(),
-        "--episodes",
-        "4",
-        "--cycles",
-        "4",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let length = mean_length(&stdout);
-    assert!(length >= 500.0, "mean length {length}\n{stdout}");
-    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
-    assert!(summary.contains("observation `reduced`"), "{summary}");
-    std::fs::remove_dir_all(&out).unwrap();
 }
