@@ -334,6 +334,18 @@ mod tests {
         assert_eq!(c.reward.end_effector_weight, 0.0);
     }
 
+    /// A `[sim]` table sets only what it changes; the rest is `SimConfig::default()`.
+    #[test]
+    fn sim_table_may_give_one_field() {
+        let text = format!("{THESIS_TOML}\n[sim]\ncontact = \"simbody\"\n");
+        let c = parse(&text, Path::new("s.toml")).unwrap();
+        let expected = SimConfig {
+            contact: musculo::sim::ContactModel::Simbody,
+            ..SimConfig::default()
+        };
+        assert_eq!(c.sim, expected);
+    }
+
     #[test]
     fn levers_parse_round_trip_and_are_checked() {
         let text = THESIS_TOML

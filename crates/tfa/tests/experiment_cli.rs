@@ -82,6 +82,46 @@ fn grid_trains_evaluates_resumes_and_tabulates() {
     let after = std::fs::read_to_string(exp.join(points[0]).join("eval/episodes.csv")).unwrap();
     assert_eq!(before, after);
 
+    // `--status` reports without training: finished at 1 iteration, half-way at 2.
+    let stdout = ok(&[
+        "experiment",
+        grid(&dir, 1, 64).to_str().unwrap(),
+        "--status",
+    ]);
+    assert!(
+        stdout.contains("complete-k3-h16-s4: 1/1 iterations, evaluated")
+            && stdout.contains("2 of 2 points trained"),
+        "{stdout}"
+    );
+    let stdout = ok(&[
+        "experiment",
+        grid(&dir, 2, 64).to_str().unwrap(),
+        "--status",
+    ]);
+    assert!(
+        stdout.contains("reduced-k3-h16-s4: 1/2 iterations\n")
+            && stdout.contains("0 of 2 points trained"),
+        "{stdout}"
+    );
+    let metrics = std::fs::read_to_string(exp.join(points[0]).join("metrics.csv")).unwrap();
+    assert_eq!(metrics.lines().count(), 2, "--status trained nothing");
+    // A point whose recorded input checksum no longer matches is flagged (resuming it is refused).
+    let stored = exp.join(points[1]).join("config.toml");
+    let original = std::fs::read_to_string(&stored).unwrap();
+    std::fs::write(&stored, original.replacen("= \"sha256:", "= \"sha256:0", 1)).unwrap();
+    let stdout = ok(&[
+        "experiment",
+        grid(&dir, 1, 64).to_str().unwrap(),
+        "--status",
+    ]);
+    assert!(
+        stdout.contains(
+            "reduced-k3-h16-s4: 1/1 iterations, evaluated, input files changed since training: "
+        ) && !stdout.contains("complete-k3-h16-s4: 1/1 iterations, evaluated, input"),
+        "{stdout}"
+    );
+    std::fs::write(&stored, original).unwrap();
+
     // More iterations: both points resume from their checkpoint.
     let stdout = ok(&["experiment", grid(&dir, 2, 64).to_str().unwrap()]);
     assert_eq!(
@@ -103,4 +143,31 @@ fn grid_trains_evaluates_resumes_and_tabulates() {
         "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The reproduction grid (issue 19): 27 thesis-environment points, then 27 of the walking
+/// configuration, which train its `[fine_tune]` stage too (`base = "configs/walk.toml"`).
+#[test]
+fn reproduction_grid_status_lists_both_halves() {
+    let root = common::scratch("experiment-cli", "reproduction");
+    let stdout = ok(&[
+        "experiment",
+        "configs/reproduction.toml",
+        "--root",
+        root.to_str().unwrap(),
+        "--status",
+    ]);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 55, "{stdout}");
+    assert_eq!(lines[0], "thesis-complete-k2-h228-s1: 0/700 iterations");
+    assert_eq!(
+        lines[27],
+        "walk-complete-k2-h228-s1: 0/700 iterations, fine-tune 0/400"
+    );
+    assert!(lines[54].ends_with("0 of 54 points trained"), "{stdout}");
+    assert!(
+        std::fs::read_dir(&root).unwrap().next().is_none(),
+        "--status wrote nothing"
+    );
+    std::fs::remove_dir_all(&root).unwrap();
 }

@@ -5,7 +5,7 @@
 //! README).
 
 mod common;
-use common::{ok, repo};
+use common::{env_config_with_absolute_paths, ok, repo};
 
 /// `length <mean> ± <sd> steps` of `tfa eval`'s summary line.
 fn mean_length(stdout: &str) -> f64 {
@@ -65,17 +65,7 @@ fn repeated_steps_end_episodes_only_where_the_lever_is_on() {
     let dir = std::env::temp_dir().join(format!("tfa-policies-steps-{}", std::process::id()));
     let env = dir.join("steps_env.toml");
     std::fs::create_dir_all(&dir).unwrap();
-    let text =
-        std::fs::read_to_string(repo().join("configs/walk_finetune_steps_env.toml")).unwrap();
-    let text = text
-        .replace(
-            "model = \"models/",
-            &format!("model = \"{}/models/", repo().display()),
-        )
-        .replace(
-            "imitation = \"data/",
-            &format!("imitation = \"{}/data/", repo().display()),
-        );
+    let text = env_config_with_absolute_paths("walk_finetune_steps_env.toml");
     std::fs::write(&env, text).unwrap();
     let run = repo().join("models/policies/complete");
     let statuses = |as_trained: bool| {

@@ -1,12 +1,10 @@
 //! `tfa train` on the thesis gait environment: a run resumed from its checkpoint continues exactly as
 //! an uninterrupted run (the checkpoint holds every environment's simulator state).
 
+mod common;
+use common::repo;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("tfa-train-cli-{}-{name}", std::process::id()));
@@ -219,20 +217,10 @@ fn init_from_fine_tunes_another_run_in_a_new_environment() {
         s,
     ]);
     let env = scratch("fine-env.toml");
-    let walk_env = std::fs::read_to_string(repo().join("configs/walk_env.toml")).expect("walk env");
-    let walk_env = walk_env
-        .replace(
-            "model = \"models/",
-            &format!("model = \"{}/models/", repo().display()),
-        )
-        .replace(
-            "imitation = \"data/",
-            &format!("imitation = \"{}/data/", repo().display()),
-        )
-        .replace(
-            "random_start = true",
-            "random_start = true\nfirst_frame_share = 0.5",
-        );
+    let walk_env = common::env_config_with_absolute_paths("walk_env.toml").replace(
+        "random_start = true",
+        "random_start = true\nfirst_frame_share = 0.5",
+    );
     std::fs::write(&env, walk_env).expect("env file");
     train(&[
         "--config",

@@ -100,10 +100,12 @@ use crate::multibody::MultibodyWorld;
 #[serde(deny_unknown_fields)]
 pub struct SimConfig {
     /// Control step (s); controls are held constant over it. Default 0.01 (osim-rl).
+    #[serde(default = "default_control_dt")]
     pub control_dt: f64,
     /// Substeps per control step. Default 5 (2-ms substeps), each halved where its local error
     /// estimate exceeds [`SimConfig::step_tolerance`] (tfa backend). The rapier backend is first order
     /// and needs 40 substeps (0.25 ms) for the tolerances of `tests/sim_opensim.rs`.
+    #[serde(default = "default_substeps")]
     pub substeps: usize,
     /// Who integrates the skeleton. Default [`DynamicsBackend::Tfa`].
     #[serde(default)]
@@ -181,6 +183,15 @@ pub const DEFAULT_STEP_TOLERANCE: f64 = 1e-4;
 
 fn default_step_tolerance() -> f64 {
     DEFAULT_STEP_TOLERANCE
+}
+
+// Every field defaults on its own, so a `[sim]` table may set only what it changes.
+fn default_control_dt() -> f64 {
+    SimConfig::default().control_dt
+}
+
+fn default_substeps() -> usize {
+    SimConfig::default().substeps
 }
 
 /// How the contact spheres of one `HuntCrossleyForce` (one foot) are evaluated.

@@ -1,5 +1,6 @@
 //! `tfa experiment configs/<grid>.toml`: a grid of `tfa train` runs, each an ordinary run folder
-//! `<root>/<name>/<point>`, then `tfa eval` of each, then a combined table and the overlay figure.
+//! `<root>/<name>/<point>`, each followed by its `tfa eval` (into `<point>/eval/`), then a combined
+//! table and the overlay figure.
 //!
 //! Resumable: a point whose checkpoint has reached the grid's iteration count is skipped, a point
 //! with an earlier checkpoint is resumed (`tfa train --resume`), a point without one is trained from
@@ -41,7 +42,13 @@
 //! config = "configs/env_ab06.toml"
 //! set.episode.random_start = true
 //! set.reward.effort_weight = 0.01
+//! [[grid.env]]
+//! name = "walk"                        # another training configuration: its environment and
+//! base = "configs/walk.toml"           #   its [fine_tune] stage (evaluated: <point>/fine-tune)
 //! ```
+//!
+//! `tfa experiment <grid> --status` prints how far each point has trained (and of its fine-tuning
+//! stage, whether it is evaluated, whether its input files changed) without training anything.
 //!
 //! Each point's run stores its resolved environment (`tfa train`, [`crate::run_env`]).
 //!
@@ -76,6 +83,9 @@ pub struct ExperimentArgs {
     /// Resume and evaluate points although a model or imitation file changed since they trained.
     #[arg(long)]
     pub allow_changed_inputs: bool,
+    /// List the points and how far each has trained, then stop (nothing is trained or written).
+    #[arg(long)]
+    pub status: bool,
 }
 
 fn default_root() -> PathBuf {
@@ -159,6 +169,11 @@ pub struct EnvVariant {
     /// Fields set on top of it, by dotted path (`episode.random_start = true`).
     #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
     pub set: toml::Table,
+    /// Training configuration of this variant's points instead of the grid's `base` (for example
+    /// `configs/walk.toml`, whose `[fine_tune]` stage its points then train too); its environment
+    /// is the variant's default environment.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<PathBuf>,
 }
 
 impl EnvVariant {
@@ -251,7 +266,7 @@ pub struct Point {
 pub fn points(spec: &ExperimentSpec, base: &TrainConfig) -> anyhow::Result<Vec<Point>> {
     let g = &spec.grid;
     if g.env.is_empty() {
-        return points_of_env(spec, base, None, "");
+        return points_of_env(spec, base, spec.base.as_deref(), None, "");
     }
     let mut out = Vec::new();
     for (i, variant) in g.env.iter().enumerate() {
@@ -270,18 +285,34 @@ pub fn points(spec: &ExperimentSpec, base: &TrainConfig) -> anyhow::Result<Vec<P
         if g.env[..i].iter().any(|v| v.name == *name) {
             bail!("[[grid.env]] name = {name:?} appears twice");
         }
+        let context = || format!("[[grid.env]] {name:?}");
+        let (variant_base, base_file) = match &variant.base {
+            Some(path) => (
+                TrainConfig::load(path).with_context(context)?,
+                Some(path.as_path()),
+            ),
+            None => (base.clone(), spec.base.as_deref()),
+        };
         let env = variant
-            .resolve(base, spec.base.as_deref())
-            .with_context(|| format!("[[grid.env]] {name:?}"))?;
-        out.extend(points_of_env(spec, base, Some(env), &format!("{name}-"))?);
+            .resolve(&variant_base, base_file)
+            .with_context(context)?;
+        out.extend(points_of_env(
+            spec,
+            &variant_base,
+            base_file,
+            Some(env),
+            &format!("{name}-"),
+        )?);
     }
     Ok(out)
 }
 
-/// The obs × categories × hidden × seeds points in one environment (`None`: the base's).
+/// The obs × categories × hidden × seeds points in one environment (`None`: the base's), on top of
+/// `base` (read from `base_file`, if from a file).
 fn points_of_env(
     spec: &ExperimentSpec,
     base: &TrainConfig,
+    base_file: Option<&Path>,
     env: Option<(gait_env::EnvConfig, Option<PathBuf>)>,
     prefix: &str,
 ) -> anyhow::Result<Vec<Point>> {
@@ -329,7 +360,7 @@ fn points_of_env(
                             checksums: Default::default(),
                         });
                     }
-                    super::train::resolve_environment(&mut c, spec.base.as_deref())
+                    super::train::resolve_environment(&mut c, base_file)
                         .with_context(|| format!("grid point {name}"))?;
                     if out.iter().any(|p: &Point| p.name == name) {
                         bail!("grid point {name} appears twice (repeated axis value)");
@@ -406,6 +437,69 @@ fn fine_tune_done(config: &TrainConfig, dir: &Path) -> anyhow::Result<bool> {
     Ok(checkpoint.is_file() && checkpoint_progress(&checkpoint)?.0 >= stage.iterations as u64)
 }
 
+/// `tfa experiment --status`: one line per point (iterations trained of the grid's, those of its
+/// `[fine_tune]` stage, whether it is evaluated, input files changed since it trained), then the
+/// count of finished points.
+fn print_status(points: &[Point], dir: &Path) -> anyhow::Result<()> {
+    let progress = |run: &Path| -> anyhow::Result<u64> {
+        let checkpoint = run.join(CHECKPOINT_FILE);
+        Ok(match checkpoint.is_file() {
+            true => checkpoint_progress(&checkpoint)?.0,
+            false => 0,
+        })
+    };
+    let mut finished = 0;
+    for point in points {
+        let run = dir.join(&point.name);
+        let config_path = run.join(CONFIG_FILE);
+        let mut changed = Vec::new();
+        if config_path.is_file() {
+            let stored = TrainConfig::load(&config_path)?;
+            if comparable(&stored, &config_path) != comparable(&point.config, &config_path) {
+                println!("{}: holds a run with a different configuration", point.name);
+                continue;
+            }
+            if let (Some(inputs), Some(env)) = (&stored.environment_inputs, &stored.environment) {
+                changed = inputs.changed(env);
+            }
+        }
+        let target = point.config.ppo.iterations as u64;
+        let done = progress(&run)?;
+        let mut line = format!("{}: {done}/{target} iterations", point.name);
+        let mut complete = done >= target;
+        if let Some(stage) = &point.config.fine_tune {
+            let tuned = progress(&run.join(super::train::FINE_TUNE_DIR))?;
+            line += &format!(", fine-tune {tuned}/{}", stage.iterations);
+            complete &= tuned >= stage.iterations as u64;
+        }
+        let evaluated = super::train::final_stage_dir(&point.config, &run)
+            .join("eval/summary.md")
+            .is_file();
+        if complete {
+            finished += 1;
+            line += if evaluated {
+                ", evaluated"
+            } else {
+                ", not evaluated"
+            };
+        }
+        if !changed.is_empty() {
+            // Resuming or evaluating it is refused without --allow-changed-inputs.
+            line += &format!(
+                ", input files changed since training: {}",
+                changed.join("; ")
+            );
+        }
+        println!("{line}");
+    }
+    println!(
+        "{}: {finished} of {} points trained",
+        dir.display(),
+        points.len()
+    );
+    Ok(())
+}
+
 /// What must agree between a point and the run in its folder: everything but the iteration count
 /// (a run may be extended) and the input checksums (checked on resume, with their own message). A
 /// run from before environments were stored compares as the built-in environment.
@@ -440,6 +534,9 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     let points = points(&spec, &base).with_context(|| args.grid.display().to_string())?;
     let dir = spec.root.join(&spec.name);
     crate::io::refuse_run_folder(&dir, "root/name")?;
+    if args.status {
+        return print_status(&points, &dir);
+    }
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let resolved = Resolved {
         spec: &spec,
@@ -449,14 +546,13 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     let text = toml::to_string(&resolved).context("serialising the experiment configuration")?;
     write_atomic(&dir.join(CONFIG_FILE), &text)?;
 
+    // Each point is evaluated as soon as it is trained, so a grid stopped part-way leaves every
+    // finished point with its `eval/` folder (the cells carried over sessions, issue 19).
+    let mut outcomes = Vec::new();
     for (i, point) in points.iter().enumerate() {
         let run_dir = dir.join(&point.name);
-        println!(
-            "[{}/{}] {}: training",
-            i + 1,
-            points.len(),
-            run_dir.display()
-        );
+        let step = format!("[{}/{}] {}", i + 1, points.len(), run_dir.display());
+        println!("{step}: training");
         let status = ensure_trained(point, &run_dir, args.allow_changed_inputs)
             .with_context(|| format!("grid point {}", point.name))?;
         match status {
@@ -467,16 +563,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             TrainStatus::Resumed { from } => println!("  resumed from iteration {from}"),
             TrainStatus::Trained => {}
         }
-    }
-    let mut outcomes = Vec::new();
-    for (i, point) in points.iter().enumerate() {
-        let run_dir = dir.join(&point.name);
-        println!(
-            "[{}/{}] {}: evaluating",
-            i + 1,
-            points.len(),
-            run_dir.display()
-        );
+        println!("{step}: evaluating");
         let outcome = evaluate(&EvalArgs {
             run: super::train::final_stage_dir(&point.config, &run_dir),
             episodes: spec.eval.episodes,
@@ -683,22 +770,26 @@ mod tests {
         assert_eq!(s.grid.seeds, [1, 2, 3]);
         assert_eq!(s.grid.categories, [2, 3, 5]);
         assert_eq!(s.train.iterations, Some(700));
+        // The walking half's base (configs/walk.toml) names its files relative to the repository
+        // root: its points are checked from there (experiment_cli
+        // `reproduction_grid_status_lists_both_halves`).
+        let walk = s.grid.env.pop().unwrap();
+        assert_eq!(
+            (walk.name.as_str(), walk.base.as_deref()),
+            ("walk", Some(Path::new("configs/walk.toml")))
+        );
         for v in &mut s.grid.env {
             v.config = v.config.take().map(|c| repo.join(c));
         }
         let p = points(&s, &TrainConfig::thesis()).unwrap();
-        assert_eq!(p.len(), 54);
+        assert_eq!(p.len(), 27);
         assert_eq!(p[0].name, "thesis-complete-k2-h228-s1");
-        assert_eq!(p[27].name, "walk-complete-k2-h228-s1");
         let mut expected = gait_env::EnvConfig::thesis();
         expected.sim.contact = musculo::sim::ContactModel::Simbody;
         assert_eq!(p[0].config.environment.as_ref(), Some(&expected));
-        let walk = gait_env::EnvConfig::from_file(&repo.join("configs/walk_env.toml")).unwrap();
-        assert_eq!(p[27].config.environment.as_ref(), Some(&walk));
-        assert!(
-            p.iter()
-                .all(|p| p.config.ppo.iterations == 700 && p.config.ppo.hidden_width == 228)
-        );
+        assert!(p.iter().all(|p| p.config.ppo.iterations == 700
+            && p.config.ppo.hidden_width == 228
+            && p.config.fine_tune.is_none()));
     }
 
     /// The walking ablation (docs/walking.md): the thesis environment, then the AB06 reference, then

@@ -62,3 +62,19 @@ pub fn fails(args: &[&str]) -> String {
     assert!(!out.status.success(), "tfa {args:?} succeeded");
     stderr(&out)
 }
+
+/// The text of the environment configuration `configs/<name>` with its model and imitation paths
+/// made absolute (so a copy of it can live in a scratch folder).
+pub fn env_config_with_absolute_paths(name: &str) -> String {
+    let root = repo();
+    let text = std::fs::read_to_string(root.join("configs").join(name))
+        .unwrap_or_else(|e| panic!("configs/{name}: {e}"));
+    text.replace(
+        "model = \"models/",
+        &format!("model = \"{}/models/", root.display()),
+    )
+    .replace(
+        "imitation = \"data/",
+        &format!("imitation = \"{}/data/", root.display()),
+    )
+}
