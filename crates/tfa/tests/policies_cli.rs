@@ -17,8 +17,8 @@ fn mean_length(stdout: &str) -> f64 {
 }
 
 /// Evaluates `models/policies/<name>` over 4 episodes from the clone; its mean length must be at
-/// least 500 steps and its summary must name the observation `name`.
-fn walks_from_frame_zero(name: &str) {
+/// least 500 steps and its summary must name the observation `obs`.
+fn walks_from_frame_zero(name: &str, obs: &str) {
     let out = std::env::temp_dir().join(format!("tfa-policies-{name}-{}", std::process::id()));
     let run = repo().join("models/policies").join(name);
     let stdout = ok(&[
@@ -36,7 +36,7 @@ fn walks_from_frame_zero(name: &str) {
     assert!(length >= 500.0, "{name}: mean length {length}\n{stdout}");
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(
-        summary.contains(&format!("observation `{name}`")),
+        summary.contains(&format!("observation `{obs}`")),
         "{summary}"
     );
     std::fs::remove_dir_all(&out).unwrap();
@@ -46,14 +46,21 @@ fn walks_from_frame_zero(name: &str) {
 /// six-lever policy before fine-tuning: 159 ± 8 from the old reference's frame 0) stay far below 500.
 #[test]
 fn committed_complete_policy_walks_from_frame_zero() {
-    walks_from_frame_zero("complete");
+    walks_from_frame_zero("complete", "complete");
 }
 
 /// The reduced-observation policy (no muscle data in its observation; its README: 941 ± 230 over 50
 /// episodes).
 #[test]
 fn committed_reduced_policy_walks_from_frame_zero() {
-    walks_from_frame_zero("reduced");
+    walks_from_frame_zero("reduced", "reduced");
+}
+
+/// The complete policy fine-tuned in OpenSim's contact loop (its README: 939 ± 225 over 50 episodes
+/// in that loop, as it is evaluated by default; 992 ± 181 in tfa's per-sphere contact).
+#[test]
+fn committed_opensim_contact_policy_walks_from_frame_zero() {
+    walks_from_frame_zero("complete-opensim", "complete");
 }
 
 /// Lever 8 (`[episode] terminate_on_repeated_step`, `configs/walk_finetune_steps_env.toml`): the
