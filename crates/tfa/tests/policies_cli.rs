@@ -56,6 +56,13 @@ fn committed_reduced_policy_walks_from_frame_zero() {
     walks_from_frame_zero("reduced", "reduced");
 }
 
+/// The augmented-observation policy (the reduced 46 values + the committed muscle predictor's 45; its
+/// README: 962 ± 196 over 50 episodes).
+#[test]
+fn committed_augmented_policy_walks_from_frame_zero() {
+    walks_from_frame_zero("augmented", "augmented");
+}
+
 /// The complete policy fine-tuned in OpenSim's contact loop (its README: 939 ± 225 over 50 episodes
 /// in that loop, as it is evaluated by default; 992 ± 181 in tfa's per-sphere contact).
 #[test]
