@@ -83,21 +83,20 @@ fn grid_trains_evaluates_resumes_and_tabulates() {
     assert_eq!(before, after);
 
     // `--status` reports without training: finished at 1 iteration, half-way at 2.
-    let stdout = ok(&[
-        "experiment",
-        grid(&dir, 1, 64).to_str().unwrap(),
-        "--status",
-    ]);
+    let status = |iterations| {
+        ok(&[
+            "experiment",
+            grid(&dir, iterations, 64).to_str().unwrap(),
+            "--status",
+        ])
+    };
+    let stdout = status(1);
     assert!(
         stdout.contains("complete-k3-h16-s4: 1/1 iterations, evaluated")
             && stdout.contains("2 of 2 points trained"),
         "{stdout}"
     );
-    let stdout = ok(&[
-        "experiment",
-        grid(&dir, 2, 64).to_str().unwrap(),
-        "--status",
-    ]);
+    let stdout = status(2);
     assert!(
         stdout.contains("reduced-k3-h16-s4: 1/2 iterations\n")
             && stdout.contains("0 of 2 points trained"),
@@ -109,11 +108,7 @@ fn grid_trains_evaluates_resumes_and_tabulates() {
     let stored = exp.join(points[1]).join("config.toml");
     let original = std::fs::read_to_string(&stored).unwrap();
     std::fs::write(&stored, original.replacen("= \"sha256:", "= \"sha256:0", 1)).unwrap();
-    let stdout = ok(&[
-        "experiment",
-        grid(&dir, 1, 64).to_str().unwrap(),
-        "--status",
-    ]);
+    let stdout = status(1);
     assert!(
         stdout.contains(
             "reduced-k3-h16-s4: 1/1 iterations, evaluated, input files changed since training: "

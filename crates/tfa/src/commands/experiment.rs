@@ -408,10 +408,7 @@ fn ensure_trained(
             );
         }
         // No checkpoint yet (stopped during its first iteration): `--resume` starts it over.
-        let done = match checkpoint.is_file() {
-            true => checkpoint_progress(&checkpoint)?.0,
-            false => 0,
-        };
+        let done = iterations_done(dir)?;
         if done >= target && fine_tune_done(&point.config, dir)? {
             return Ok(TrainStatus::Done);
         }
@@ -428,26 +425,27 @@ fn ensure_trained(
     Ok(TrainStatus::Trained)
 }
 
+/// Iterations in the run folder's checkpoint (0 without one).
+fn iterations_done(run: &Path) -> anyhow::Result<u64> {
+    let checkpoint = run.join(CHECKPOINT_FILE);
+    Ok(match checkpoint.is_file() {
+        true => checkpoint_progress(&checkpoint)?.0,
+        false => 0,
+    })
+}
+
 /// Whether the point's `[fine_tune]` stage (if it has one) has reached its iteration count.
 fn fine_tune_done(config: &TrainConfig, dir: &Path) -> anyhow::Result<bool> {
     let Some(stage) = &config.fine_tune else {
         return Ok(true);
     };
-    let checkpoint = dir.join(super::train::FINE_TUNE_DIR).join(CHECKPOINT_FILE);
-    Ok(checkpoint.is_file() && checkpoint_progress(&checkpoint)?.0 >= stage.iterations as u64)
+    Ok(iterations_done(&dir.join(super::train::FINE_TUNE_DIR))? >= stage.iterations as u64)
 }
 
 /// `tfa experiment --status`: one line per point (iterations trained of the grid's, those of its
 /// `[fine_tune]` stage, whether it is evaluated, input files changed since it trained), then the
 /// count of finished points.
 fn print_status(points: &[Point], dir: &Path) -> anyhow::Result<()> {
-    let progress = |run: &Path| -> anyhow::Result<u64> {
-        let checkpoint = run.join(CHECKPOINT_FILE);
-        Ok(match checkpoint.is_file() {
-            true => checkpoint_progress(&checkpoint)?.0,
-            false => 0,
-        })
-    };
     let mut finished = 0;
     for point in points {
         let run = dir.join(&point.name);
@@ -464,11 +462,11 @@ fn print_status(points: &[Point], dir: &Path) -> anyhow::Result<()> {
             }
         }
         let target = point.config.ppo.iterations as u64;
-        let done = progress(&run)?;
+        let done = iterations_done(&run)?;
         let mut line = format!("{}: {done}/{target} iterations", point.name);
         let mut complete = done >= target;
         if let Some(stage) = &point.config.fine_tune {
-            let tuned = progress(&run.join(super::train::FINE_TUNE_DIR))?;
+            let tuned = iterations_done(&run.join(super::train::FINE_TUNE_DIR))?;
             line += &format!(", fine-tune {tuned}/{}", stage.iterations);
             complete &= tuned >= stage.iterations as u64;
         }
