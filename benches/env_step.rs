@@ -128,6 +128,7 @@ fn bench_overhead(c: &mut Criterion) {
                     // The thesis reward (no slip penalty, no foot placement) reads no contact.
                     slip_speed: 0.0,
                     end_effector_error: 0.0,
+                    contact_mismatch: 0.0,
                 },
             );
             (obs[0], terms.total)

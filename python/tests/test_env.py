@@ -130,7 +130,7 @@ def test_gym_make_vec(spec: tfa.Spec) -> None:
     obs, _ = venv.reset(seed=0)
     obs, rewards, terminated, truncated, infos = venv.step(venv.action_space.sample())
     assert obs.shape == (2, 91) and rewards.dtype == np.float64
-    assert set(infos["rwd_dict"]) == {"goal", "position", "velocity", "end_effector", "imitation", "effort", "slip", "total"}
+    assert set(infos["rwd_dict"]) == {"goal", "position", "velocity", "end_effector", "imitation", "effort", "slip", "contact", "total"}
     venv.close()
 
 

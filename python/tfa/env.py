@@ -58,7 +58,7 @@ class TransfemoralAmputeeEnv(gymnasium.Env):
     imitating ``data/175-FIX.csv`` (reward Eq. 3.4–3.8), 10-ms steps.
 
     ``info`` follows MyoSuite: ``rwd_dict`` (reward terms: goal, position, velocity, end_effector,
-    imitation, effort, slip, total), ``rwd_dense`` (the reward), ``done`` (terminated); also ``status``,
+    imitation, effort, slip, contact, total), ``rwd_dense`` (the reward), ``done`` (terminated); also ``status``,
     ``termination_reason`` (``pelvis_too_low`` | ``non_finite`` | ``pose_error`` | ``repeated_step``, else ``None``),
     ``step``, ``frame``, ``time`` and, on an episode's last step, ``episode`` (``r``, ``l``,
     ``start_frame``; Gymnasium's ``RecordEpisodeStatistics`` names).

@@ -18,7 +18,7 @@ from .env import PathLike, action_space, make_spec, observation_space
 
 # Status codes of the native step (tfa._native.VecEnv.step), by index.
 STATUS_LABELS = ("running", "pelvis_too_low", "non_finite", "pose_error", "truncated", "repeated_step")
-TERM_NAMES = ("goal", "position", "velocity", "end_effector", "imitation", "effort", "slip", "total")
+TERM_NAMES = ("goal", "position", "velocity", "end_effector", "imitation", "effort", "slip", "contact", "total")
 _TRUNCATED = STATUS_LABELS.index("truncated")
 
 

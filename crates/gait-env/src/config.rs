@@ -128,7 +128,8 @@ impl EpisodeConfig {
 }
 
 /// Reward weights: r = goal_weight·r_goal + imitation_weight·(position_weight·r_position +
-/// velocity_weight·r_velocity + end_effector_weight·r_feet) − effort_weight·Σu² − slip_weight·slip.
+/// velocity_weight·r_velocity + end_effector_weight·r_feet) − effort_weight·Σu² − slip_weight·slip
+/// − contact_weight·m.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RewardConfig {
@@ -158,6 +159,11 @@ pub struct RewardConfig {
         skip_serializing_if = "is_default_end_effector_scale"
     )]
     pub end_effector_scale: f64,
+    /// Weight of the contact-timing penalty: p_contact = contact_weight · the share of feet whose
+    /// loaded state (vertical force above the 20-N heel-strike threshold) differs from the
+    /// reference's at the same frame ([`crate::contact_schedule`]). Absent = 0 (thesis).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub contact_weight: f64,
 }
 
 /// Default k of r_feet (per m²): with the thesis model's 6 contact spheres, 5 cm off at every sphere
@@ -206,6 +212,7 @@ impl EnvConfig {
         e.terminate_on_repeated_step = false;
         c.reward.slip_weight = 0.0;
         c.reward.end_effector_weight = 0.0;
+        c.reward.contact_weight = 0.0;
         c
     }
 
@@ -238,6 +245,7 @@ impl EnvConfig {
             ("reward.effort_weight", r.effort_weight),
             ("reward.slip_weight", r.slip_weight),
             ("reward.end_effector_weight", r.end_effector_weight),
+            ("reward.contact_weight", r.contact_weight),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(format!("{name} = {v} (expected a finite number ≥ 0)")));
@@ -419,6 +427,7 @@ mod tests {
         walk.episode.max_pelvis_position_error = Some(0.5);
         walk.reward.slip_weight = 0.2;
         walk.reward.end_effector_weight = 0.5;
+        walk.reward.contact_weight = 0.3;
         let e = walk.evaluation();
         let mut expected = thesis.clone();
         expected.imitation = "data/AB06-walk.csv".into();

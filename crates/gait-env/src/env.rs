@@ -28,6 +28,7 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
 use crate::config::EnvConfig;
+use crate::contact_schedule::ContactSchedule;
 use crate::error::EnvError;
 use crate::feet::FootTargets;
 use crate::imitation::Imitation;
@@ -168,6 +169,8 @@ pub struct EnvSpec {
     pelvis_tilt: Option<usize>,
     /// The reference's foot placement per frame (`reward.end_effector_weight` > 0).
     foot_targets: Option<FootTargets>,
+    /// The reference's foot-contact schedule (`reward.contact_weight` > 0).
+    contact_schedule: Option<ContactSchedule>,
 }
 
 impl std::fmt::Debug for EnvSpec {
@@ -236,8 +239,14 @@ impl EnvSpec {
         let control_ranges = model.control_ranges();
         let foot_targets = (config.reward.end_effector_weight > 0.0)
             .then(|| FootTargets::of_imitation(&imitation, &plan));
+        let contact_schedule = (config.reward.contact_weight > 0.0)
+            .then(|| {
+                ContactSchedule::of_imitation(&imitation, &plan, config.sim.control_dt, motion_file)
+            })
+            .transpose()?;
         Ok(Arc::new(EnvSpec {
             foot_targets,
+            contact_schedule,
             config,
             plan,
             imitation,
@@ -356,6 +365,11 @@ impl EnvSpec {
     /// The reference's foot placement (present when `reward.end_effector_weight` > 0).
     pub fn foot_targets(&self) -> Option<&FootTargets> {
         self.foot_targets.as_ref()
+    }
+
+    /// The reference's foot-contact schedule (present when `reward.contact_weight` > 0).
+    pub fn contact_schedule(&self) -> Option<&ContactSchedule> {
+        self.contact_schedule.as_ref()
     }
 
     /// Action length (17: the simulator's controls).
@@ -502,6 +516,8 @@ pub struct GaitEnv {
     applied: Vec<f64>,
     /// Body poses for the foot-placement term (scratch).
     poses: Vec<musculo::kinematics::Pose>,
+    /// Vertical ground reaction force per foot (scratch of [`GaitEnv::update_foot_vertical_forces`]).
+    foot_forces: Vec<f64>,
 }
 
 impl GaitEnv {
@@ -515,6 +531,7 @@ impl GaitEnv {
             controls: vec![0.0; n_controls],
             applied: vec![0.0; n_controls],
             poses: vec![musculo::kinematics::Pose::IDENTITY; spec.plan.model.bodies.len()],
+            foot_forces: vec![0.0; spec.plan.feet.len()],
             sim,
             seed,
             episodes: 0,
@@ -622,7 +639,10 @@ impl GaitEnv {
         self.episode_return = 0.0;
         self.needs_reset = false;
         self.step_watch = match episode.terminate_on_repeated_step {
-            true => StepWatch::new(&self.foot_vertical_forces(), self.sim.data().time),
+            true => {
+                self.update_foot_vertical_forces();
+                StepWatch::new(&self.foot_forces, self.sim.data().time)
+            }
             false => StepWatch::default(),
         };
         self.write_observation();
@@ -702,14 +722,14 @@ impl GaitEnv {
         })
     }
 
-    /// The vertical ground reaction force on each foot (N; plan order): the sum over its spheres.
-    fn foot_vertical_forces(&self) -> Vec<f64> {
+    /// Writes the vertical ground reaction force on each foot (N; plan order), the sum over its
+    /// spheres, into `self.foot_forces`.
+    fn update_foot_vertical_forces(&mut self) {
         let plan = &self.spec.plan;
-        let mut forces = vec![0.0; plan.feet.len()];
+        self.foot_forces.fill(0.0);
         for (sphere, contact) in plan.spheres.iter().zip(&self.sim.data().sphere_contacts) {
-            forces[sphere.foot] += contact.force[1];
+            self.foot_forces[sphere.foot] += contact.force[1];
         }
-        forces
     }
 
     /// With `episode.terminate_on_repeated_step`: the foot that has just struck the ground a second
@@ -718,12 +738,16 @@ impl GaitEnv {
         if !self.spec.config.episode.terminate_on_repeated_step {
             return None;
         }
-        let forces = self.foot_vertical_forces();
-        self.step_watch.update(&forces, self.sim.data().time)
+        self.update_foot_vertical_forces();
+        self.step_watch
+            .update(&self.foot_forces, self.sim.data().time)
     }
 
     /// Reward terms of the current state against imitation `frame`.
     fn reward(&mut self, frame: usize) -> RewardTerms {
+        if self.spec.contact_schedule.is_some() {
+            self.update_foot_vertical_forces();
+        }
         let spec = &self.spec;
         let data = self.sim.data();
         let n_muscles = data.excitations.len();
@@ -749,6 +773,10 @@ impl GaitEnv {
         let end_effector_error = spec.foot_targets.as_ref().map_or(0.0, |targets| {
             targets.squared_error(&spec.plan, &data.q, frame, &mut self.poses)
         });
+        let contact_mismatch = spec
+            .contact_schedule
+            .as_ref()
+            .map_or(0.0, |schedule| schedule.mismatch(frame, &self.foot_forces));
         reward_terms(
             &spec.config.reward,
             &RewardInput {
@@ -761,6 +789,7 @@ impl GaitEnv {
                 controls: &self.applied,
                 slip_speed,
                 end_effector_error,
+                contact_mismatch,
             },
         )
     }

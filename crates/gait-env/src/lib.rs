@@ -26,6 +26,7 @@
 #![forbid(unsafe_code)]
 
 pub mod config;
+pub mod contact_schedule;
 pub mod env;
 pub mod error;
 pub mod feet;

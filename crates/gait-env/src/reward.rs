@@ -1,7 +1,7 @@
 //! The thesis reward (Eq. 3.4–3.8), as pure functions of plain numbers.
 //!
 //! ```text
-//! r_t         = w_goal·r_goal + w_imitation·r_imitation − p_t − p_slip              (3.4, + p_slip)
+//! r_t         = w_goal·r_goal + w_imitation·r_imitation − p_t − p_slip − p_contact  (3.4, + levers)
 //! r_goal      = exp(−(p_x + p_y + p_z)),  p_axis = (pelvis_axis − pelvis_axis,imitation(t))²   (3.5)
 //! r_imitation = w_position·r_position + w_velocity·r_velocity (+ w_feet·r_feet)      (3.6)
 //! r_position  = exp(−Σ_j (q_j − q_j,imitation(t))²)                                  (3.7)
@@ -9,6 +9,7 @@
 //! p_t         = w_effort·Σ_k u_k²                                                     (3.8)
 //! p_slip      = w_slip·(1/|L|)·Σ_{s∈L} |v_s|    (0 when L is empty; w_slip = 0 in the thesis)
 //! r_feet      = exp(−k·e_feet)                  (w_feet = 0 in the thesis; crate::feet)
+//! p_contact   = w_contact·m(t)                  (w_contact = 0 in the thesis; crate::contact_schedule)
 //! ```
 //!
 //! - The pelvis "coordinate" of r_goal is (`pelvis_tx`, `pelvis_ty`, `pelvis_tz`) in m, compared with
@@ -60,7 +61,10 @@ pub struct RewardTerms {
     pub effort: f64,
     /// Foot-slip penalty p_slip = w_slip·mean loaded-sphere slip speed (≥ 0; subtracted).
     pub slip: f64,
-    /// r_t = w_goal·r_goal + w_imitation·r_imitation − p_t − p_slip.
+    /// Contact-timing penalty p_contact = w_contact·m(t), m the share of feet loaded where the
+    /// reference's are not or the reverse (≥ 0; subtracted).
+    pub contact: f64,
+    /// r_t = w_goal·r_goal + w_imitation·r_imitation − p_t − p_slip − p_contact.
     pub total: f64,
 }
 
@@ -86,6 +90,8 @@ pub struct RewardInput<'a> {
     pub slip_speed: f64,
     /// e_feet, m² ([`crate::feet::FootTargets::squared_error`]); 0 when the term is off.
     pub end_effector_error: f64,
+    /// m(t) ∈ [0, 1] ([`crate::contact_schedule::ContactSchedule::mismatch`]); 0 when the term is off.
+    pub contact_mismatch: f64,
 }
 
 /// Normal force (N) above which a contact sphere is loaded, for the slip penalty: the gait-quality
@@ -123,7 +129,9 @@ pub fn reward_terms(weights: &RewardConfig, input: &RewardInput<'_>) -> RewardTe
         + weights.end_effector_weight * end_effector;
     let effort = weights.effort_weight * input.controls.iter().map(|u| u * u).sum::<f64>();
     let slip = weights.slip_weight * input.slip_speed;
-    let total = weights.goal_weight * goal + weights.imitation_weight * imitation - effort - slip;
+    let contact = weights.contact_weight * input.contact_mismatch;
+    let total =
+        weights.goal_weight * goal + weights.imitation_weight * imitation - effort - slip - contact;
     RewardTerms {
         goal,
         position,
@@ -132,6 +140,7 @@ pub fn reward_terms(weights: &RewardConfig, input: &RewardInput<'_>) -> RewardTe
         imitation,
         effort,
         slip,
+        contact,
         total,
     }
 }

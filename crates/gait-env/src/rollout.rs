@@ -70,6 +70,8 @@ pub struct RewardTermStats {
     pub effort: RunningStats,
     /// Foot-slip penalty p_slip.
     pub slip: RunningStats,
+    /// Contact-timing penalty p_contact.
+    pub contact: RunningStats,
     /// r_t.
     pub total: RunningStats,
 }
@@ -84,11 +86,12 @@ impl RewardTermStats {
         self.imitation.push(t.imitation);
         self.effort.push(t.effort);
         self.slip.push(t.slip);
+        self.contact.push(t.contact);
         self.total.push(t.total);
     }
 
     /// `(name, stats)` of each term, for printing.
-    pub fn named(&self) -> [(&'static str, &RunningStats); 8] {
+    pub fn named(&self) -> [(&'static str, &RunningStats); 9] {
         [
             ("goal", &self.goal),
             ("position", &self.position),
@@ -97,6 +100,7 @@ impl RewardTermStats {
             ("imitation", &self.imitation),
             ("effort", &self.effort),
             ("slip", &self.slip),
+            ("contact", &self.contact),
             ("total", &self.total),
         ]
     }

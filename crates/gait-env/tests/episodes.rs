@@ -256,6 +256,7 @@ fn step_reward_uses_the_imitation_frame_of_the_step() {
             controls: &[u; 17],
             slip_speed: 0.0,
             end_effector_error: 0.0,
+            contact_mismatch: 0.0,
         },
     );
     assert_eq!(o.info.terms.goal, t.goal);

@@ -54,6 +54,7 @@ fn random_start_sets_state_targets_and_phase_from_the_drawn_frame() {
             controls: &[f64::from(0.1f32); 17],
             slip_speed: 0.0,
             end_effector_error: 0.0,
+            contact_mismatch: 0.0,
         },
     );
     assert_eq!(
@@ -534,4 +535,85 @@ fn repeated_step_lever_is_one_field_off_in_evaluation_and_snapshotted() {
     json.as_object_mut().unwrap().remove("step_watch");
     let old: gait_env::EnvSnapshot = serde_json::from_value(json).unwrap();
     assert_eq!(old.step_watch, gait_env::step_watch::StepWatch::default());
+}
+
+/// The contact-timing lever on the walking reference: its feet alternate (each foot's touchdowns
+/// ≈ one stride apart, stance shares near 60 %, never both feet unloaded for long); the step's penalty
+/// is w · the share of feet whose simulated vertical force disagrees with the schedule; the thesis
+/// (weight 0) has no schedule and reports 0.
+#[test]
+fn contact_timing_penalty_follows_the_reference_schedule() {
+    let weight = 0.4;
+    let mut config = common::thesis_config();
+    config.imitation = common::repo().join("data/AB06-walk.csv");
+    config.reward.contact_weight = weight;
+    let spec = EnvSpec::load(config.clone(), None).unwrap();
+    let schedule = spec.contact_schedule().unwrap();
+    let feet = &spec.plan().feet;
+    for (foot, name) in feet.iter().enumerate() {
+        let share = schedule.loaded_share(foot);
+        assert!(
+            (0.5..0.75).contains(&share),
+            "{}: stance share {share}",
+            name
+        );
+        let touchdowns = schedule.touchdowns(foot);
+        assert!(touchdowns.len() >= 7, "{}: {touchdowns:?}", name);
+        // strides of 1.0–1.4 s at 10 ms per frame
+        assert!(
+            touchdowns
+                .windows(2)
+                .all(|w| (100..140).contains(&(w[1] - w[0]))),
+            "{}: {touchdowns:?}",
+            name
+        );
+    }
+    // Alternation: between two touchdowns of one foot lies exactly one of the other's.
+    let (right, left) = (schedule.touchdowns(0), schedule.touchdowns(1));
+    for w in right.windows(2) {
+        let between = left.iter().filter(|&&t| w[0] < t && t < w[1]).count();
+        assert_eq!(between, 1, "right {w:?}, left {left:?}");
+    }
+    let mut env = GaitEnv::new(spec.clone(), 0);
+    env.reset().unwrap();
+    let mut thesis = common::thesis_config();
+    thesis.imitation = config.imitation.clone();
+    let mut plain = GaitEnv::new(EnvSpec::load(thesis, None).unwrap(), 0);
+    plain.reset().unwrap();
+    assert!(plain.spec().contact_schedule().is_none());
+    let mut penalised = 0;
+    for step in 0..40 {
+        let o = env.step(&[0.05; 17]).unwrap();
+        let p = plain.step(&[0.05; 17]).unwrap();
+        assert_eq!(p.info.terms.contact, 0.0);
+        let mut forces = vec![0.0; feet.len()];
+        for (sphere, c) in spec
+            .plan()
+            .spheres
+            .iter()
+            .zip(&env.sim().data().sphere_contacts)
+        {
+            forces[sphere.foot] += c.force[1];
+        }
+        let wrong = schedule
+            .frame(step + 1)
+            .iter()
+            .zip(&forces)
+            .filter(|&(&r, &f)| r != (f > 20.0))
+            .count();
+        let expected = weight * wrong as f64 / feet.len() as f64;
+        assert!(
+            (o.info.terms.contact - expected).abs() < 1e-15,
+            "step {step}"
+        );
+        assert!((p.info.terms.total - o.info.terms.total - o.info.terms.contact).abs() < 1e-12);
+        penalised += usize::from(o.info.terms.contact > 0.0);
+        if o.status.is_done() {
+            break;
+        }
+    }
+    assert!(
+        penalised > 0,
+        "a passive model should miss the schedule somewhere in 40 steps"
+    );
 }

@@ -37,6 +37,7 @@ fn every_term_matches_hand_computation() {
             controls: &controls,
             slip_speed: 0.0,
             end_effector_error: 0.0,
+            contact_mismatch: 0.0,
         },
     );
     let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
@@ -75,6 +76,7 @@ fn perfect_imitation_without_effort_gives_one() {
             controls: &[0.0; 17],
             slip_speed: 0.0,
             end_effector_error: 0.0,
+            contact_mismatch: 0.0,
         },
     );
     // 0.1·1 + 0.9·(0.9·1 + 0.1·1) − 0 = 1.
@@ -112,6 +114,7 @@ fn slip_penalty_is_weighted_mean_of_loaded_spheres() {
         controls: &[0.0; 17],
         slip_speed,
         end_effector_error: 0.0,
+        contact_mismatch: 0.0,
     };
     let thesis = reward_terms(&weights(), &input(slip));
     assert_eq!(thesis.slip, 0.0);
@@ -139,6 +142,7 @@ fn foot_placement_term_is_weighted_inside_imitation() {
         controls: &[0.0; 17],
         slip_speed: 0.0,
         end_effector_error,
+        contact_mismatch: 0.0,
     };
     // e_feet = 0.06 m² (6 spheres, 10 cm each): with k = 20, r_feet = exp(−1.2) = 0.30119421191220214.
     let thesis = reward_terms(&weights(), &input(0.06));
@@ -162,4 +166,32 @@ fn foot_placement_term_is_weighted_inside_imitation() {
     w.end_effector_scale = 10.0;
     let t = reward_terms(&w, &input(0.06));
     assert!((t.end_effector - (-0.6f64).exp()).abs() < 1e-15);
+}
+
+/// The contact-timing penalty: p_contact = w_contact·m subtracted from r_t; absent (thesis) it does not
+/// change r_t whatever the mismatch.
+#[test]
+fn contact_timing_penalty_is_weighted_share_of_wrong_feet() {
+    let z = [0.0; 8];
+    let input = |contact_mismatch| RewardInput {
+        pelvis: [2.0, 0.93, -0.1],
+        pelvis_target: [2.0, 0.93, -0.1],
+        positions: &z,
+        target_positions: &z,
+        speeds: &z,
+        target_speeds: &z,
+        controls: &[0.0; 17],
+        slip_speed: 0.0,
+        end_effector_error: 0.0,
+        contact_mismatch,
+    };
+    let thesis = reward_terms(&weights(), &input(0.5));
+    assert_eq!(thesis.contact, 0.0);
+    assert!((thesis.total - 1.0).abs() < 1e-15);
+    let mut w = weights();
+    w.contact_weight = 0.3;
+    // One of two feet wrong: p_contact = 0.3 · 0.5 = 0.15; r = 1 − 0.15.
+    let t = reward_terms(&w, &input(0.5));
+    assert!((t.contact - 0.15).abs() < 1e-15, "{}", t.contact);
+    assert!((t.total - 0.85).abs() < 1e-15, "{}", t.total);
 }

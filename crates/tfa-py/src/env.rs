@@ -27,7 +27,7 @@ pub const STATUS_LABELS: [&str; 6] = [
 ];
 
 /// Names of the reward terms, in the column order of [`VecEnv::step`]'s `terms`.
-pub const TERM_NAMES: [&str; 8] = [
+pub const TERM_NAMES: [&str; 9] = [
     "goal",
     "position",
     "velocity",
@@ -35,6 +35,7 @@ pub const TERM_NAMES: [&str; 8] = [
     "imitation",
     "effort",
     "slip",
+    "contact",
     "total",
 ];
 
@@ -49,7 +50,7 @@ fn status_code(status: EpisodeStatus) -> u8 {
     }
 }
 
-fn term_values(t: &RewardTerms) -> [f64; 8] {
+fn term_values(t: &RewardTerms) -> [f64; 9] {
     [
         t.goal,
         t.position,
@@ -58,6 +59,7 @@ fn term_values(t: &RewardTerms) -> [f64; 8] {
         t.imitation,
         t.effort,
         t.slip,
+        t.contact,
         t.total,
     ]
 }
