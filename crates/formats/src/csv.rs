@@ -62,15 +62,16 @@ pub fn parse(text: &str) -> Result<Option<Table>, CsvError> {
         .trim(::csv::Trim::All)
         .from_reader(text.as_bytes());
     let mut rows = Vec::new();
+    let mut lines = LineCounter::default();
     for record in reader.records() {
         let record = record.map_err(|e| CsvError {
-            line: e.position().map(|p| line_of(text, p)),
+            line: e.position().map(|p| lines.line_of(text, p)),
             message: e.to_string().replace('\n', " "),
         })?;
         if record.iter().all(str::is_empty) {
             continue;
         }
-        let line = record.position().map_or(0, |p| line_of(text, p));
+        let line = record.position().map_or(0, |p| lines.line_of(text, p));
         rows.push(Row {
             line,
             cells: record.iter().map(str::to_string).collect(),
@@ -84,15 +85,38 @@ pub fn parse(text: &str) -> Result<Option<Table>, CsvError> {
     }))
 }
 
-/// The file line of a record: from its byte offset, past the line ends the csv crate skipped before
-/// it (its own line count and offset both leave out the blank lines skipped).
-fn line_of(text: &str, position: &::csv::Position) -> usize {
-    let start = (position.byte() as usize).min(text.len());
-    let skipped = text.as_bytes()[start..]
-        .iter()
-        .take_while(|&&b| b == b'\n' || b == b'\r')
-        .count();
-    crate::toml::line_at(text, start + skipped)
+/// Line numbers of byte offsets met in increasing order: each call counts only the line ends since
+/// the previous one (a count from the start of the text for every record made reading a 2 000-line
+/// file quadratic).
+#[derive(Default)]
+struct LineCounter {
+    /// Byte offset counted up to.
+    offset: usize,
+    /// Line ends before `offset`.
+    line_ends: usize,
+}
+
+impl LineCounter {
+    /// The file line of a record: from its byte offset, past the line ends the csv crate skipped
+    /// before it (its own line count and offset both leave out the blank lines skipped).
+    fn line_of(&mut self, text: &str, position: &::csv::Position) -> usize {
+        let start = (position.byte() as usize).min(text.len());
+        let skipped = text.as_bytes()[start..]
+            .iter()
+            .take_while(|&&b| b == b'\n' || b == b'\r')
+            .count();
+        let at = start + skipped;
+        if at < self.offset {
+            // Not in order (never seen from the csv reader): count from the start.
+            return crate::toml::line_at(text, at);
+        }
+        self.line_ends += text.as_bytes()[self.offset..at]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        self.offset = at;
+        self.line_ends + 1
+    }
 }
 
 /// The trimmed cells of one CSV line (no header); a blank line gives no cells.
