@@ -85,6 +85,22 @@ impl Pennation {
         }
     }
 
+    /// (sin α, cos α) of [`Pennation::pennation_angle`] without the angle: (h/lᴹ, √(1 − (h/lᴹ)²))
+    /// where α is not capped — the same values to round-off, without the asin and the sin/cos of it
+    /// (the fibre solve evaluates them several times per muscle and substep).
+    pub fn pennation_sin_cos(&self, fiber_length: f64) -> (f64, f64) {
+        if !self.is_pennated() {
+            return (0.0, 1.0);
+        }
+        if fiber_length > self.minimum_fiber_length {
+            let sin_phi = self.parallelogram_height / fiber_length;
+            if sin_phi < self.maximum_sin_pennation {
+                return (sin_phi, (1.0 - sin_phi * sin_phi).sqrt());
+            }
+        }
+        self.maximum_pennation_angle.sin_cos()
+    }
+
     /// dα/dlᴹ = −(h/lᴹ)/(lᴹ √(1 − (h/lᴹ)²)) (rad/m) where α = asin(h/lᴹ) is not capped, 0 where it
     /// is (at α_max or for an unpennated muscle). OpenSim's `calc_DPennationAngle_DfiberLength`
     /// errors below h; this returns 0 there.

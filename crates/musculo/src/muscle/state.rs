@@ -92,7 +92,6 @@ pub(crate) struct FibreLengthTerms {
     a: f64,
     lce: f64,
     lce_norm: f64,
-    phi: f64,
     sin_phi: f64,
     cos_phi: f64,
     tl: f64,
@@ -123,8 +122,7 @@ pub(crate) fn fibre_length_terms(
     let a = muscle.clamp_activation(activation);
     let lce = pen.clamp_fiber_length(fibre_length);
     let lce_norm = lce / p.optimal_fiber_length;
-    let phi = pen.pennation_angle(lce);
-    let (sin_phi, cos_phi) = phi.sin_cos();
+    let (sin_phi, cos_phi) = pen.pennation_sin_cos(lce);
     let tl = pen.tendon_length(cos_phi, lce, mtu_length);
     let strain = tl / p.tendon_slack_length - 1.0;
     let (fal, dfal) = active_force_length_with_derivative(lce_norm, p.kshape_active);
@@ -139,7 +137,6 @@ pub(crate) fn fibre_length_terms(
         a,
         lce,
         lce_norm,
-        phi,
         sin_phi,
         cos_phi,
         tl,
@@ -185,7 +182,7 @@ pub(crate) fn muscle_outputs_from_terms(
     let mut fv = t.a_fal_fv / a_fl;
     let mut v_norm = t.v_norm;
     let mut v = v_norm * d.max_fiber_velocity;
-    let mut dphi = pen.pennation_angular_velocity(t.phi.tan(), lce, v);
+    let mut dphi = pen.pennation_angular_velocity(sin_phi / cos_phi, lce, v);
     let mut v_along = pen.fiber_velocity_along_tendon(lce, v, sin_phi, cos_phi, dphi);
     let mut v_tendon = pen.tendon_velocity(cos_phi, sin_phi, dphi, lce, v, mtu_speed);
     if t.clamped {
@@ -213,7 +210,7 @@ pub(crate) fn muscle_outputs_from_terms(
         fibre_length: lce,
         fibre_length_norm: t.lce_norm,
         fibre_length_along_tendon: lce * cos_phi,
-        pennation_angle: t.phi,
+        pennation_angle: pen.pennation_angle(lce),
         cos_pennation: cos_phi,
         mtu_length: t.inputs[2],
         mtu_speed,

@@ -395,15 +395,12 @@ fn ensure_trained(
     allow_changed_inputs: bool,
 ) -> anyhow::Result<TrainStatus> {
     let target = point.config.ppo.iterations as u64;
-    let checkpoint = dir.join(CHECKPOINT_FILE);
-    let config_path = dir.join(CONFIG_FILE);
-    if checkpoint.is_file() || config_path.is_file() {
-        let stored = TrainConfig::load(&config_path)?;
-        if comparable(&stored, &config_path) != comparable(&point.config, &config_path) {
+    if dir.join(CHECKPOINT_FILE).is_file() || dir.join(CONFIG_FILE).is_file() {
+        if let StoredRun::Different = stored_run(point, dir)? {
             bail!(
                 "{}: holds a run with a different configuration than grid point {}; remove the folder \
                  or rename the experiment",
-                config_path.display(),
+                dir.join(CONFIG_FILE).display(),
                 point.name
             );
         }
@@ -423,6 +420,32 @@ fn ensure_trained(
     }
     super::train::train_new(point.config.clone(), dir)?;
     Ok(TrainStatus::Trained)
+}
+
+/// What a point's run folder holds.
+enum StoredRun {
+    /// No stored configuration.
+    None,
+    /// A run of another configuration than the grid point's.
+    Different,
+    /// A run of the grid point's configuration, as stored.
+    Same(Box<TrainConfig>),
+}
+
+/// Reads the configuration stored in the point's run folder `run` and compares it with the grid's
+/// (seed and all, paths as the file resolves them).
+fn stored_run(point: &Point, run: &Path) -> anyhow::Result<StoredRun> {
+    let config_path = run.join(CONFIG_FILE);
+    if !config_path.is_file() {
+        return Ok(StoredRun::None);
+    }
+    let stored = TrainConfig::load(&config_path)?;
+    Ok(
+        match comparable(&stored, &config_path) == comparable(&point.config, &config_path) {
+            true => StoredRun::Same(Box::new(stored)),
+            false => StoredRun::Different,
+        },
+    )
 }
 
 /// Iterations in the run folder's checkpoint (0 without one).
@@ -449,18 +472,17 @@ fn print_status(points: &[Point], dir: &Path) -> anyhow::Result<()> {
     let mut finished = 0;
     for point in points {
         let run = dir.join(&point.name);
-        let config_path = run.join(CONFIG_FILE);
-        let mut changed = Vec::new();
-        if config_path.is_file() {
-            let stored = TrainConfig::load(&config_path)?;
-            if comparable(&stored, &config_path) != comparable(&point.config, &config_path) {
+        let changed = match stored_run(point, &run)? {
+            StoredRun::Different => {
                 println!("{}: holds a run with a different configuration", point.name);
                 continue;
             }
-            if let (Some(inputs), Some(env)) = (&stored.environment_inputs, &stored.environment) {
-                changed = inputs.changed(env);
-            }
-        }
+            StoredRun::Same(stored) => match (&stored.environment_inputs, &stored.environment) {
+                (Some(inputs), Some(env)) => inputs.changed(env),
+                _ => Vec::new(),
+            },
+            StoredRun::None => Vec::new(),
+        };
         let target = point.config.ppo.iterations as u64;
         let done = iterations_done(&run)?;
         let mut line = format!("{}: {done}/{target} iterations", point.name);
