@@ -127,6 +127,29 @@ pub(super) fn control_step(plan: &SimPlan, data: &mut SimData) {
 /// Every decision reads only the state and the forces at it, so the step is deterministic and a
 /// restored snapshot continues bit-identically.
 pub(super) fn dyadic_substep(plan: &SimPlan, data: &mut SimData, h: f64, tolerance: f64) {
+    controlled_pieces(
+        plan,
+        data,
+        h,
+        tolerance,
+        |body_error, fast_error| body_error.max(fast_error),
+        |_, _, _, _| {},
+    );
+}
+
+/// The piece controller of [`dyadic_substep`] and [`multirate_substep`]: pieces of h/2ᵈ tiling the
+/// substep, each accepted, redone shorter or followed by a longer one on `controlled(body_error,
+/// fast_error)` against `tolerance` (see [`dyadic_substep`]); `after_accepting(data, piece, depth,
+/// fast_error)` runs after each accepted piece that could have been halved — the multirate step's
+/// sub-cycling of the fast coordinates.
+fn controlled_pieces(
+    plan: &SimPlan,
+    data: &mut SimData,
+    h: f64,
+    tolerance: f64,
+    controlled: impl Fn(f64, f64) -> f64,
+    mut after_accepting: impl FnMut(&mut SimData, f64, usize, f64),
+) {
     // Position in the substep and piece lengths in units of the shortest piece, h / 2^MAX_DEPTH.
     let end = 1usize << MAX_DEPTH;
     let mut position = 0;
@@ -145,7 +168,7 @@ pub(super) fn dyadic_substep(plan: &SimPlan, data: &mut SimData, h: f64, toleran
         }
         let piece = h / (1usize << depth) as f64;
         let (body_error, fast_error) = substep(plan, data, piece);
-        let error = body_error.max(fast_error);
+        let error = controlled(body_error, fast_error);
         if can_halve && (error > tolerance || error.is_nan()) {
             data.substeps_rejected += 1;
             let checkpoint = std::mem::take(&mut data.checkpoint);
@@ -153,6 +176,9 @@ pub(super) fn dyadic_substep(plan: &SimPlan, data: &mut SimData, h: f64, toleran
             data.checkpoint = checkpoint;
             wanted = depth + halvings_needed(error, tolerance).clamp(1, MAX_DEPTH - depth);
             continue;
+        }
+        if can_halve {
+            after_accepting(data, piece, depth, fast_error);
         }
         position += 1usize << (MAX_DEPTH - depth);
         wanted = depth;
@@ -245,46 +271,21 @@ pub const MULTIRATE_BODY_TOLERANCE_SCALE: f64 = 0.25;
 /// an accepted body piece's estimate over the fast coordinates exceeds `tolerance`, the fast
 /// coordinates are redone over that piece by [`subcycle_fast`].
 pub(super) fn multirate_substep(plan: &SimPlan, data: &mut SimData, h: f64, tolerance: f64) {
-    let body_tolerance = tolerance * MULTIRATE_BODY_TOLERANCE_SCALE;
-    let end = 1usize << MAX_DEPTH;
-    let mut position = 0;
-    let mut wanted = data.halving_hint.min(MAX_DEPTH);
-    while position < end {
-        let mut depth = wanted;
-        while position % (1usize << (MAX_DEPTH - depth)) != 0 {
-            depth += 1;
-        }
-        let can_halve = depth < MAX_DEPTH;
-        if can_halve {
-            let mut checkpoint = std::mem::take(&mut data.checkpoint);
-            checkpoint.save(data);
-            data.checkpoint = checkpoint;
-        }
-        let piece = h / (1usize << depth) as f64;
-        let (body_error, fast_error) = substep(plan, data, piece);
-        if can_halve && (body_error > body_tolerance || body_error.is_nan()) {
-            data.substeps_rejected += 1;
-            let checkpoint = std::mem::take(&mut data.checkpoint);
-            checkpoint.restore(data);
-            data.checkpoint = checkpoint;
-            wanted =
-                depth + halvings_needed(body_error, body_tolerance).clamp(1, MAX_DEPTH - depth);
-            continue;
-        }
-        if can_halve
-            && !plan.multirate.fast_coordinates.is_empty()
-            && (fast_error > tolerance || fast_error.is_nan())
-        {
-            let first = depth + halvings_needed(fast_error, tolerance).clamp(1, MAX_DEPTH - depth);
-            subcycle_fast(plan, data, piece, depth, first, tolerance);
-        }
-        position += 1usize << (MAX_DEPTH - depth);
-        wanted = depth;
-        if depth > 0 && body_error * 2f64.powf(ERROR_ORDER) <= body_tolerance {
-            wanted = depth - 1;
-        }
-    }
-    data.halving_hint = wanted;
+    let has_fast = !plan.multirate.fast_coordinates.is_empty();
+    controlled_pieces(
+        plan,
+        data,
+        h,
+        tolerance * MULTIRATE_BODY_TOLERANCE_SCALE,
+        |body_error, _| body_error,
+        |data, piece, depth, fast_error| {
+            if has_fast && (fast_error > tolerance || fast_error.is_nan()) {
+                let first =
+                    depth + halvings_needed(fast_error, tolerance).clamp(1, MAX_DEPTH - depth);
+                subcycle_fast(plan, data, piece, depth, first, tolerance);
+            }
+        },
+    );
 }
 
 /// Redoes the fast coordinates over the body piece of length `big` (depth `body_depth`) just taken
