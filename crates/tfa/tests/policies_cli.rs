@@ -70,6 +70,13 @@ fn committed_opensim_contact_policy_walks_from_frame_zero() {
     walks_from_frame_zero("complete-opensim", "complete");
 }
 
+/// The complete policy fine-tuned on the reference's contact timing (lever 9; its README: 1031 ± 99
+/// over 50 episodes, step imbalance 9.3 %).
+#[test]
+fn committed_contact_timing_policy_walks_from_frame_zero() {
+    walks_from_frame_zero("complete-contact", "complete");
+}
+
 /// Lever 8 (`[episode] terminate_on_repeated_step`, `configs/walk_finetune_steps_env.toml`): the
 /// committed policy, as trained in that environment, has episodes ended by a foot stepping twice in a
 /// row (its prosthetic foot strikes 12 % more often than the intact one); under the common evaluation
