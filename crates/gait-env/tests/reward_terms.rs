@@ -103,19 +103,7 @@ fn slip_penalty_is_weighted_mean_of_loaded_spheres() {
         gait_env::reward::mean_loaded_slip([(2.0, 0.0), (1.0, 19.0)], threshold),
         0.0
     );
-    let z = [0.0; 8];
-    let input = |slip_speed| RewardInput {
-        pelvis: [2.0, 0.93, -0.1],
-        pelvis_target: [2.0, 0.93, -0.1],
-        positions: &z,
-        target_positions: &z,
-        speeds: &z,
-        target_speeds: &z,
-        controls: &[0.0; 17],
-        slip_speed,
-        end_effector_error: 0.0,
-        contact_mismatch: 0.0,
-    };
+    let input = |v| exact_tracking(v, 0.0, 0.0);
     let thesis = reward_terms(&weights(), &input(slip));
     assert_eq!(thesis.slip, 0.0);
     assert!((thesis.total - 1.0).abs() < 1e-15);
@@ -131,19 +119,7 @@ fn slip_penalty_is_weighted_mean_of_loaded_spheres() {
 /// not change r_t whatever the error.
 #[test]
 fn foot_placement_term_is_weighted_inside_imitation() {
-    let z = [0.0; 8];
-    let input = |end_effector_error| RewardInput {
-        pelvis: [2.0, 0.93, -0.1],
-        pelvis_target: [2.0, 0.93, -0.1],
-        positions: &z,
-        target_positions: &z,
-        speeds: &z,
-        target_speeds: &z,
-        controls: &[0.0; 17],
-        slip_speed: 0.0,
-        end_effector_error,
-        contact_mismatch: 0.0,
-    };
+    let input = |v| exact_tracking(0.0, v, 0.0);
     // e_feet = 0.06 m² (6 spheres, 10 cm each): with k = 20, r_feet = exp(−1.2) = 0.30119421191220214.
     let thesis = reward_terms(&weights(), &input(0.06));
     assert!((thesis.total - 1.0).abs() < 1e-15, "{}", thesis.total);
@@ -168,23 +144,32 @@ fn foot_placement_term_is_weighted_inside_imitation() {
     assert!((t.end_effector - (-0.6f64).exp()).abs() < 1e-15);
 }
 
+/// A step that tracks the reference exactly (r_goal = r_position = r_velocity = 1, no effort) with the
+/// levers' inputs: slip speed (m/s), e_feet (m²) and the contact mismatch.
+fn exact_tracking(
+    slip_speed: f64,
+    end_effector_error: f64,
+    contact_mismatch: f64,
+) -> RewardInput<'static> {
+    RewardInput {
+        pelvis: [2.0, 0.93, -0.1],
+        pelvis_target: [2.0, 0.93, -0.1],
+        positions: &[0.0; 8],
+        target_positions: &[0.0; 8],
+        speeds: &[0.0; 8],
+        target_speeds: &[0.0; 8],
+        controls: &[0.0; 17],
+        slip_speed,
+        end_effector_error,
+        contact_mismatch,
+    }
+}
+
 /// The contact-timing penalty: p_contact = w_contact·m subtracted from r_t; absent (thesis) it does not
 /// change r_t whatever the mismatch.
 #[test]
 fn contact_timing_penalty_is_weighted_share_of_wrong_feet() {
-    let z = [0.0; 8];
-    let input = |contact_mismatch| RewardInput {
-        pelvis: [2.0, 0.93, -0.1],
-        pelvis_target: [2.0, 0.93, -0.1],
-        positions: &z,
-        target_positions: &z,
-        speeds: &z,
-        target_speeds: &z,
-        controls: &[0.0; 17],
-        slip_speed: 0.0,
-        end_effector_error: 0.0,
-        contact_mismatch,
-    };
+    let input = |v| exact_tracking(0.0, 0.0, v);
     let thesis = reward_terms(&weights(), &input(0.5));
     assert_eq!(thesis.contact, 0.0);
     assert!((thesis.total - 1.0).abs() < 1e-15);
