@@ -46,6 +46,7 @@ pub mod record;
 pub mod report;
 pub mod seed_tables;
 pub mod smoothing;
+pub mod stats;
 pub mod symmetry;
 pub mod synthetic;
 pub mod tables;

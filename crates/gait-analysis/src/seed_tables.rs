@@ -7,6 +7,7 @@ use std::fmt::Write as _;
 
 use crate::Result;
 use crate::record::{Joint, Side};
+use crate::stats::{group_in_order, mean_sd};
 use crate::tables::{
     CSV_MEASURE_HEADER, LeftRightRow, MD_MEASURE_HEADER as MD_HEADER, MD_MEASURE_RULE as MD_RULE,
     ModelImitationRow, SymmetryMeasures, csv_err, finish_csv, md_escape,
@@ -36,45 +37,24 @@ fn values(m: &SymmetryMeasures) -> [f64; 6] {
     ]
 }
 
-/// Mean and sample sd (0 for one value) of `v` (not empty).
-fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let sd = match v.len() {
-        1 => 0.0,
-        _ => (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt(),
-    };
-    (mean, sd)
-}
-
 /// One aggregated row: its key, the number of seeds that have it, and mean ± sd per measure.
 type Aggregated<K> = (K, usize, [(f64, f64); 6]);
 
 /// The rows of `runs` matched by `key` (in the first run's order; a key a seed lacks is averaged
 /// over the seeds that have it), aggregated over the seeds.
-fn aggregate<R, K: PartialEq + Copy>(
+fn aggregate<R, K: PartialEq>(
     runs: &[&[R]],
     key: impl Fn(&R) -> K,
     measures: impl Fn(&R) -> &SymmetryMeasures,
 ) -> Vec<Aggregated<K>> {
-    let mut keys: Vec<K> = Vec::new();
-    for run in runs {
-        for r in run.iter() {
-            if !keys.contains(&key(r)) {
-                keys.push(key(r));
-            }
-        }
-    }
-    keys.into_iter()
-        .map(|k| {
-            let rows: Vec<[f64; 6]> = runs
-                .iter()
-                .filter_map(|run| {
-                    run.iter()
-                        .find(|r| key(r) == k)
-                        .map(|r| values(measures(r)))
-                })
-                .collect();
+    // A key appears at most once in a run (one row per joint), so grouping all rows by key keeps
+    // one row per seed.
+    let rows = runs
+        .iter()
+        .flat_map(|run| run.iter().map(|r| (key(r), values(measures(r)))));
+    group_in_order(rows)
+        .into_iter()
+        .map(|(k, rows)| {
             let stats =
                 std::array::from_fn(|i| mean_sd(&rows.iter().map(|v| v[i]).collect::<Vec<_>>()));
             (k, rows.len(), stats)

@@ -19,6 +19,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+use gait_analysis::stats::mean_sd;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -95,18 +96,6 @@ pub fn init_threads(threads: usize) -> Result<(), PredictorError> {
 /// Worker threads of the pool the sweep runs on.
 pub fn threads() -> usize {
     rayon::current_num_threads()
-}
-
-/// Mean and sample standard deviation (0 for fewer than two values).
-pub fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n.max(1.0);
-    let sd = if v.len() < 2 {
-        0.0
-    } else {
-        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-    };
-    (mean, sd)
 }
 
 /// FNV-1a of the spec string: a stable per-architecture seed label.

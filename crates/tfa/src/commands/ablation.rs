@@ -18,8 +18,9 @@ use std::path::Path;
 use gait_analysis::{Joint, Side};
 use ppo::run::{METRICS_FILE, read_metrics};
 
-use super::eval::{EvalOutcome, Stats};
+use super::eval::EvalOutcome;
 use super::train::{TrainConfig, fine_tune_stages};
+use gait_analysis::stats::{group_in_order, mean_sd};
 
 /// Gait-quality and cost figures of one grid point (`None`: not measurable, e.g. no loaded sample,
 /// no complete cycle, no reference).
@@ -164,14 +165,7 @@ pub struct SeedRow<'a> {
 /// [`configuration_of`], in first-appearance order), each figure as mean ± sample sd over the seeds
 /// that measured it (`n` in the last column: seeds in the configuration).
 pub fn seeds_table(rows: &[SeedRow<'_>]) -> (String, String) {
-    let mut groups: Vec<(&str, Vec<&SeedRow<'_>>)> = Vec::new();
-    for r in rows {
-        let key = configuration_of(r.point);
-        match groups.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, g)) => g.push(r),
-            None => groups.push((key, vec![r])),
-        }
-    }
+    let groups = group_in_order(rows.iter().map(|r| (configuration_of(r.point), r)));
     type Figure = fn(&SeedRow<'_>) -> Option<f64>;
     let figures: [(&str, &str, usize, Figure); 11] = [
         ("length", "length (steps)", 1, |r| Some(r.length)),
@@ -230,9 +224,9 @@ pub fn seeds_table(rows: &[SeedRow<'_>]) -> (String, String) {
                 md += " - |";
                 csv += ",,";
             } else {
-                let s = Stats::of(values.iter().copied());
-                md += &format!(" {:.digits$} ± {:.digits$} |", s.mean, s.sd);
-                csv += &format!(",{},{}", s.mean, s.sd);
+                let (mean, sd) = mean_sd(&values);
+                md += &format!(" {mean:.digits$} ± {sd:.digits$} |");
+                csv += &format!(",{mean},{sd}");
             }
         }
         md.push('\n');

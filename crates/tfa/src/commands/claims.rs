@@ -20,6 +20,7 @@ use super::eval::EvalOutcome;
 use super::experiment::{Point, mean_rmses};
 use super::learning_curves::{AXES, axes_of};
 use crate::io::write_atomic;
+use gait_analysis::stats::group_in_order;
 
 /// A claim on two observation types: `better` vs `worse`, strict or not.
 struct Claim {
@@ -70,11 +71,8 @@ const MEASURES: [Measure; 4] = [
 
 /// Mean and sample sd of `v` (sd `None` for fewer than 2 values).
 fn mean_sd(v: &[f64]) -> (f64, Option<f64>) {
-    let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let sd = (v.len() >= 2)
-        .then(|| (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt());
-    (mean, sd)
+    let (mean, sd) = gait_analysis::stats::mean_sd(v);
+    (mean, (v.len() >= 2).then_some(sd))
 }
 
 /// The verdict on a claim from the seeds of A (`a`) and B (`b`), values oriented so that higher
@@ -119,27 +117,19 @@ pub fn write_claims(
 ) -> anyhow::Result<Option<PathBuf>> {
     // Per combination key, per observation, the points' outcomes (first-appearance order).
     type ByObs<'a> = Vec<(String, Vec<&'a EvalOutcome>)>;
-    let mut groups: Vec<(String, ByObs<'_>)> = Vec::new();
-    for (p, o) in outcomes {
-        let axes: [String; AXES] = axes_of(p);
-        let key = [axes[1].as_str(), &axes[2], &axes[3]]
+    let groups: Vec<(String, ByObs<'_>)> = group_in_order(outcomes.iter().map(|(p, o)| {
+        let [obs, rest @ ..]: [String; AXES] = axes_of(p);
+        let key = rest
             .iter()
             .filter(|s| !s.is_empty())
-            .copied()
+            .map(String::as_str)
             .collect::<Vec<_>>()
             .join("-");
-        let g = match groups.iter().position(|(k, _)| *k == key) {
-            Some(i) => &mut groups[i].1,
-            None => {
-                groups.push((key, Vec::new()));
-                &mut groups.last_mut().expect("pushed").1
-            }
-        };
-        match g.iter_mut().find(|(obs, _)| *obs == axes[0]) {
-            Some((_, v)) => v.push(o),
-            None => g.push((axes[0].clone(), vec![o])),
-        }
-    }
+        (key, (obs, o))
+    }))
+    .into_iter()
+    .map(|(key, by_obs)| (key, group_in_order(by_obs)))
+    .collect();
     let mut md = String::from(
         "# The thesis's claims on this grid\n\nComplete ≥ augmented > reduced, in reward and in gait \
          symmetry, per configuration, over its seeds (mean ± sample sd (seeds)). d: the difference of \

@@ -147,19 +147,14 @@ pub struct Stats {
 
 impl Stats {
     /// Mean, sample sd (0 for one value), min and max of `values` (at least one).
-    pub fn of(values: impl Iterator<Item = f64> + Clone) -> Stats {
-        let n = values.clone().count() as f64;
-        let mean = values.clone().sum::<f64>() / n;
-        let ss = values.clone().map(|v| (v - mean).powi(2)).sum::<f64>();
+    pub fn of(values: impl Iterator<Item = f64>) -> Stats {
+        let values: Vec<f64> = values.collect();
+        let (mean, sd) = gait_analysis::stats::mean_sd(&values);
         Stats {
             mean,
-            sd: if n > 1.0 {
-                (ss / (n - 1.0)).sqrt()
-            } else {
-                0.0
-            },
-            min: values.clone().fold(f64::INFINITY, f64::min),
-            max: values.fold(f64::NEG_INFINITY, f64::max),
+            sd,
+            min: values.iter().copied().fold(f64::INFINITY, f64::min),
+            max: values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         }
     }
 }

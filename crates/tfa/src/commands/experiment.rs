@@ -654,14 +654,11 @@ fn write_symmetry_over_seeds(
     with_cycles: &[(&str, &gait_analysis::RunReport)],
     dir: &Path,
 ) -> anyhow::Result<Vec<PathBuf>> {
-    let mut groups: Vec<(&str, Vec<&gait_analysis::RunReport>)> = Vec::new();
-    for &(point, report) in with_cycles {
-        let key = ablation::configuration_of(point);
-        match groups.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, g)) => g.push(report),
-            None => groups.push((key, vec![report])),
-        }
-    }
+    let groups = gait_analysis::stats::group_in_order(
+        with_cycles
+            .iter()
+            .map(|&(point, report)| (ablation::configuration_of(point), report)),
+    );
     fn seed_runs<'a, R>(
         groups: &[(&'a str, Vec<&'a gait_analysis::RunReport>)],
         rows: fn(&'a gait_analysis::RunReport) -> &'a [R],

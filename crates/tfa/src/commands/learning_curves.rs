@@ -10,6 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
+use gait_analysis::stats::group_in_order;
 use ppo::plot::{SeedCurves, learning_curves_over_seeds};
 use ppo::run::{METRICS_FILE, read_metrics};
 
@@ -71,38 +72,28 @@ fn layout(axes: &[[String; AXES]]) -> Vec<(String, Vec<(usize, String)>)> {
         .collect();
     let line_axis = varying.first().copied().unwrap_or(0);
     let figure_axes = &varying[varying.len().min(1)..];
-    let mut figures: Vec<(String, Vec<(usize, String)>)> = Vec::new();
-    for (i, x) in axes.iter().enumerate() {
+    group_in_order(axes.iter().enumerate().map(|(i, x)| {
         let key = figure_axes
             .iter()
             .map(|&a| x[a].as_str())
             .collect::<Vec<_>>()
             .join("-");
-        let line = (i, x[line_axis].clone());
-        match figures.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, lines)) => lines.push(line),
-            None => figures.push((key, vec![line])),
-        }
-    }
-    figures
+        (key, (i, x[line_axis].clone()))
+    }))
 }
 
 /// Draws the learning curves of `points` (their runs in `dir/<point>`) into `dir`; returns the
 /// files written.
 pub fn write_learning_curves(points: &[&Point], dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     // Configurations in first-appearance order, each with its seeds' curves.
-    let mut axes: Vec<[String; AXES]> = Vec::new();
-    let mut runs: Vec<Vec<Vec<(u64, f64)>>> = Vec::new();
-    for p in points {
-        let (at, curve) = (axes_of(p), curve_of(p, &dir.join(&p.name)));
-        match axes.iter().position(|a| *a == at) {
-            Some(i) => runs[i].push(curve),
-            None => {
-                axes.push(at);
-                runs.push(vec![curve]);
-            }
-        }
-    }
+    type Curve = Vec<(u64, f64)>;
+    let (axes, mut runs): (Vec<[String; AXES]>, Vec<Vec<Curve>>) = group_in_order(
+        points
+            .iter()
+            .map(|p| (axes_of(p), curve_of(p, &dir.join(&p.name)))),
+    )
+    .into_iter()
+    .unzip();
     let mut files = Vec::new();
     for (key, lines) in layout(&axes) {
         let curves: Vec<SeedCurves> = lines
