@@ -31,6 +31,7 @@ use musculo::kinematics::Pose;
 use musculo::sim::SimPlan;
 
 use crate::error::EnvError;
+use crate::feet::sphere_centres;
 use crate::imitation::Imitation;
 
 /// Per imitation frame, whether each foot of the reference is in stance.
@@ -59,14 +60,11 @@ impl ContactSchedule {
         let mut forces = vec![Vec::with_capacity(n_frames); n_feet];
         let mut frame_forces = vec![0.0; n_feet];
         for f in 0..n_frames {
-            plan.kinematics
-                .body_poses(imitation.coordinates(f), &mut poses);
             frame_forces.fill(0.0);
-            for sphere in &plan.spheres {
+            let centres = sphere_centres(plan, imitation.coordinates(f), &mut poses);
+            for (sphere, centre) in plan.spheres.iter().zip(centres) {
                 let state = SphereState {
-                    centre: poses[sphere.body]
-                        .transform_point(&sphere.centre_in_body)
-                        .into(),
+                    centre: centre.into(),
                     velocity: [0.0; 3],
                     angular_velocity: [0.0; 3],
                     radius: sphere.radius,

@@ -91,9 +91,19 @@ fn sphere_offsets<'a>(
     q: &[f64],
     poses: &'a mut [Pose],
 ) -> impl Iterator<Item = Vector3<f64>> + 'a {
-    plan.kinematics.body_poses(q, poses);
     let origin = Vector3::new(q[pelvis[0]], q[pelvis[1]], q[pelvis[2]]);
+    sphere_centres(plan, q, poses).map(move |c| c - origin)
+}
+
+/// Each contact sphere's centre (world, m; plan order) at coordinates `q`, by the model's forward
+/// kinematics. `poses` is scratch (one per body).
+pub(crate) fn sphere_centres<'a>(
+    plan: &'a SimPlan,
+    q: &[f64],
+    poses: &'a mut [Pose],
+) -> impl Iterator<Item = Vector3<f64>> + 'a {
+    plan.kinematics.body_poses(q, poses);
     plan.spheres
         .iter()
-        .map(move |s| poses[s.body].transform_point(&s.centre_in_body) - origin)
+        .map(move |s| poses[s.body].transform_point(&s.centre_in_body))
 }
