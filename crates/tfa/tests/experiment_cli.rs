@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::{ok, tfa};
+use common::{fails, ok, tfa};
 
 fn grid(dir: &Path, iterations: usize, steps: usize) -> PathBuf {
     let path = dir.join(format!("grid-{iterations}-{steps}.toml"));
@@ -171,6 +171,89 @@ fn grid_trains_evaluates_resumes_and_tabulates() {
         err.contains("complete-k3-h16-s4")
             && err.contains("different configuration")
             && !err.contains('\n'),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `reuse = ["mini"]`: a second grid takes the first grid's finished run of the same name and
+/// configuration instead of training it (Table 4.2's categories shared with the reproduction grid),
+/// trains the points that differ, and tabulates both; the reused run is left as it was.
+#[test]
+fn grid_reuses_the_finished_runs_of_another_experiment() {
+    let dir = std::env::temp_dir().join(format!("tfa-experiment-reuse-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    ok(&["experiment", grid(&dir, 1, 64).to_str().unwrap()]);
+    let shared = dir.join("mini/complete-k3-h16-s4");
+    let checkpoint = std::fs::read(shared.join("checkpoint.bin")).unwrap();
+    let metrics = std::fs::read_to_string(shared.join("metrics.csv")).unwrap();
+
+    let second = |name: &str, steps: usize, reuse: &str| {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(
+            &path,
+            format!(
+                "name = \"{name}\"\nroot = {root:?}\nreuse = [{reuse}]\n\n[train]\niterations = 1\n\
+                 workers = 1\nsteps = {steps}\nminibatch = {steps}\ncheckpoint_every = 1\n\n[grid]\n\
+                 obs = [\"complete\"]\ncategories = [3, 2]\nhidden = [16]\nseeds = [4]\n\n\
+                 [eval]\nepisodes = 2\nseed = 1\n",
+                root = dir.to_str().unwrap()
+            ),
+        )
+        .unwrap();
+        path
+    };
+    let grid2 = second("mini2", 64, "\"mini\"");
+    let status = ok(&["experiment", grid2.to_str().unwrap(), "--status"]);
+    assert!(
+        status.contains(&format!(
+            "complete-k3-h16-s4: 1/1 iterations (reused: {})",
+            shared.display()
+        )) && status.contains("complete-k2-h16-s4: 0/1 iterations\n")
+            && status.contains("1 of 2 points trained"),
+        "{status}"
+    );
+    let stdout = ok(&["experiment", grid2.to_str().unwrap()]);
+    assert_eq!(stdout.matches("reused: trained by").count(), 1, "{stdout}");
+    let exp2 = dir.join("mini2");
+    assert!(
+        !exp2.join("complete-k3-h16-s4").exists(),
+        "not trained again"
+    );
+    assert!(exp2.join("complete-k2-h16-s4/checkpoint.bin").is_file());
+    let csv = std::fs::read_to_string(exp2.join("experiment.csv")).unwrap();
+    assert!(
+        csv.contains("\ncomplete-k3-h16-s4,complete,3,16,4,1,2,")
+            && csv.contains("\ncomplete-k2-h16-s4,complete,2,16,4,1,2,"),
+        "{csv}"
+    );
+    assert_eq!(
+        std::fs::read(shared.join("checkpoint.bin")).unwrap(),
+        checkpoint
+    );
+    assert_eq!(
+        std::fs::read_to_string(shared.join("metrics.csv")).unwrap(),
+        metrics
+    );
+
+    // Another configuration under the same name is not reused: the point trains in its own folder.
+    let grid3 = second("mini3", 32, "\"mini\"");
+    let stdout = ok(&["experiment", grid3.to_str().unwrap()]);
+    assert!(!stdout.contains("reused"), "{stdout}");
+    assert!(
+        dir.join("mini3/complete-k3-h16-s4/checkpoint.bin")
+            .is_file()
+    );
+
+    // The grid's own name, or a path, is refused in one line naming the file.
+    let err = fails(&[
+        "experiment",
+        second("mini4", 64, "\"mini4\"").to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("mini4.toml: reuse = \"mini4\": expected the name of another experiment")
+            && err.trim_end().lines().count() == 1,
         "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();

@@ -25,6 +25,11 @@
 //! episodes = 50
 //! ```
 //!
+//! `reuse = ["reproduction"]` (optional, top level): take a point from another experiment under the
+//! same root instead of training it — when the point's own folder holds no run and
+//! `<root>/reproduction/<point>` holds a finished run of the same name and configuration (Tables
+//! 4.1 and 4.2 share their 228-unit, 2/3/5-category points with the reproduction grid).
+//!
 //! Environment axis (optional, the outermost): each `[[grid.env]]` is a named environment variant;
 //! its points are named `<variant>-<obs>-k…-h…-s…` and differ from the other variants' only in
 //! the environment. `config` names an environment file (format of `configs/env.toml`; default: the
@@ -119,6 +124,13 @@ pub struct ExperimentSpec {
     /// Evaluation of every point.
     #[serde(default)]
     pub eval: EvalSettings,
+    /// Other experiments under the same root whose trained runs this grid takes instead of
+    /// training its own (e.g. Table 4.2's 2, 3 and 5 categories from the reproduction grid): a
+    /// point whose own folder holds no run is read from `<root>/<other>/<point>` when that run has
+    /// the point's name and training configuration and has trained all its iterations (and
+    /// fine-tuning stages). It is evaluated where it is (the evaluation is deterministic).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reuse: Vec<String>,
 }
 
 /// Training settings shared by every point (unset: the base configuration's).
@@ -245,6 +257,14 @@ impl ExperimentSpec {
                 spec.name
             );
         }
+        if let Some(other) = spec.reuse.iter().find(|o| {
+            o.is_empty() || o.contains(['/', '\\']) || *o == ".." || *o == "." || **o == spec.name
+        }) {
+            bail!(
+                "{}: reuse = {other:?}: expected the name of another experiment under the same root",
+                path.display()
+            );
+        }
         if !(1..=10_000).contains(&spec.eval.episodes) || !(1..=10_000).contains(&spec.eval.cycles)
         {
             bail!(
@@ -265,6 +285,38 @@ pub struct Point {
     pub name: String,
     /// Its full training configuration.
     pub config: TrainConfig,
+    /// The finished run of another experiment this point is read from (`reuse`); `None`: its
+    /// own folder.
+    pub reused: Option<PathBuf>,
+}
+
+impl Point {
+    /// The point's run folder in the experiment folder `dir` (or the run it reuses).
+    pub fn run_dir(&self, dir: &Path) -> PathBuf {
+        self.reused.clone().unwrap_or_else(|| dir.join(&self.name))
+    }
+}
+
+/// Points the grid's `reuse` experiments (under `root`) have trained: each point whose own folder
+/// in `dir` holds no run takes the first `<root>/<other>/<point>` with the same configuration that
+/// has trained every iteration and fine-tuning stage.
+fn resolve_reuse(points: &mut [Point], spec: &ExperimentSpec, dir: &Path) -> anyhow::Result<()> {
+    for point in points.iter_mut() {
+        if dir.join(&point.name).join(CONFIG_FILE).is_file() {
+            continue;
+        }
+        for other in &spec.reuse {
+            let run = spec.root.join(other).join(&point.name);
+            let finished = matches!(stored_run(point, &run)?, StoredRun::Same(_))
+                && iterations_done(&run)? >= point.config.ppo.iterations as u64
+                && fine_tune_done(&point.config, &run)?;
+            if finished {
+                point.reused = Some(run);
+                break;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The points of `spec` on top of `base` (read from `spec.base` when set), in file order (env,
@@ -372,7 +424,11 @@ fn points_of_env(
                     if out.iter().any(|p: &Point| p.name == name) {
                         bail!("grid point {name} appears twice (repeated axis value)");
                     }
-                    out.push(Point { name, config: c });
+                    out.push(Point {
+                        name,
+                        config: c,
+                        reused: None,
+                    });
                 }
             }
         }
@@ -480,7 +536,7 @@ fn fine_tune_done(config: &TrainConfig, dir: &Path) -> anyhow::Result<bool> {
 fn print_status(points: &[Point], dir: &Path) -> anyhow::Result<()> {
     let mut finished = 0;
     for point in points {
-        let run = dir.join(&point.name);
+        let run = point.run_dir(dir);
         let changed = match stored_run(point, &run)? {
             StoredRun::Different => {
                 println!("{}: holds a run with a different configuration", point.name);
@@ -495,6 +551,9 @@ fn print_status(points: &[Point], dir: &Path) -> anyhow::Result<()> {
         let target = point.config.ppo.iterations as u64;
         let done = iterations_done(&run)?;
         let mut line = format!("{}: {done}/{target} iterations", point.name);
+        if let Some(reused) = &point.reused {
+            line += &format!(" (reused: {})", reused.display());
+        }
         let mut complete = done >= target;
         for (stage_dir, stage) in super::train::fine_tune_stages(&point.config, &run) {
             let tuned = iterations_done(&stage_dir)?;
@@ -560,9 +619,10 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         Some(path) => TrainConfig::load(path)?,
         None => TrainConfig::thesis(),
     };
-    let points = points(&spec, &base).with_context(|| args.grid.display().to_string())?;
+    let mut points = points(&spec, &base).with_context(|| args.grid.display().to_string())?;
     let dir = spec.root.join(&spec.name);
     crate::io::refuse_run_folder(&dir, "root/name")?;
+    resolve_reuse(&mut points, &spec, &dir)?;
     if args.status {
         return print_status(&points, &dir);
     }
@@ -579,12 +639,15 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     // finished point with its `eval/` folder (the cells carried over sessions, issue 19).
     let (mut outcomes, mut files) = (Vec::new(), Vec::new());
     for (i, point) in points.iter().enumerate() {
-        let run_dir = dir.join(&point.name);
+        let run_dir = point.run_dir(&dir);
         let step = format!("[{}/{}] {}", i + 1, points.len(), run_dir.display());
         println!("{step}: training");
         let status = ensure_trained(point, &run_dir, args.allow_changed_inputs)
             .with_context(|| format!("grid point {}", point.name))?;
         match status {
+            TrainStatus::Done if point.reused.is_some() => {
+                println!("  reused: trained by the grid it belongs to")
+            }
             TrainStatus::Done => println!(
                 "  already trained ({} iterations)",
                 point.config.ppo.iterations
@@ -746,7 +809,7 @@ fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Resul
     for (p, o) in outcomes {
         let c = &p.config;
         let (lr, mi) = mean_rmses(o);
-        let quality = QualityColumns::of(o, &dir.join(&p.name), c);
+        let quality = QualityColumns::of(o, &p.run_dir(dir), c);
         seed_rows.push(SeedRow {
             point: &p.name,
             length: o.lengths.mean,
@@ -823,31 +886,59 @@ mod tests {
 
     #[test]
     fn shipped_grids_parse_with_the_thesis_points() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         let base = TrainConfig::thesis();
+        // Paths in the grids are relative to the repository root (tests run in the crate folder).
         let count = |file: &str| {
-            let s = ExperimentSpec::load(&root.join(file)).unwrap();
+            let mut s = ExperimentSpec::load(&repo.join("configs").join(file)).unwrap();
+            s.grid.env.retain(|v| v.base.is_none());
+            for v in &mut s.grid.env {
+                v.config = v.config.take().map(|c| repo.join(c));
+            }
             let p = points(&s, &base).unwrap();
             (s, p)
         };
-        let (s, p) = count("table_4_1.toml");
+        let (s, table_4_1) = count("table_4_1.toml");
         assert_eq!(
-            p.iter()
-                .map(|p| p.config.ppo.hidden_width)
+            table_4_1
+                .iter()
+                .map(|p| (p.config.ppo.hidden_width, p.config.ppo.seed))
                 .collect::<Vec<_>>(),
             [100, 228, 312]
+                .into_iter()
+                .flat_map(|h| [(h, 1), (h, 2), (h, 3)])
+                .collect::<Vec<_>>()
         );
         assert_eq!(s.eval.episodes, 50);
-        assert!(p.iter().all(|p| p.config.ppo.iterations == 700
+        assert_eq!(s.reuse, ["reproduction"]);
+        assert!(table_4_1.iter().all(|p| p.config.ppo.iterations == 700
             && p.config.ppo.num_envs == 10
             && p.config.ppo.num_steps == 1536));
-        let (_, p) = count("table_4_2.toml");
-        assert_eq!(
-            p.iter()
-                .map(|p| p.config.ppo.categories)
-                .collect::<Vec<_>>(),
-            [2, 3, 5, 7, 9, 15, 21]
-        );
+        let (_, table_4_2) = count("table_4_2.toml");
+        let mut categories: Vec<usize> =
+            table_4_2.iter().map(|p| p.config.ppo.categories).collect();
+        categories.dedup();
+        assert_eq!(categories, [2, 3, 5, 7, 9, 15, 21]);
+        assert_eq!(table_4_2.len(), 21);
+        // Tables 4.1 and 4.2 reuse the reproduction grid's thesis points where they coincide: the
+        // same names and the same configurations (so `reuse` finds them) — 3 and 9 of them.
+        let (_, reproduction) = count("reproduction.toml");
+        let config_path = repo.join("configs/reproduction.toml");
+        for (table, shared) in [(&table_4_1, 3), (&table_4_2, 9)] {
+            let mut found = 0;
+            for p in table.iter() {
+                if let Some(r) = reproduction.iter().find(|r| r.name == p.name) {
+                    assert_eq!(
+                        comparable(&p.config, &config_path),
+                        comparable(&r.config, &config_path),
+                        "{}",
+                        p.name
+                    );
+                    found += 1;
+                }
+            }
+            assert_eq!(found, shared);
+        }
         let (_, p) = count("table_4_5.toml");
         assert_eq!(p.len(), 9);
         assert_eq!(p[0].name, "complete-k2-h228-s1");
@@ -1046,6 +1137,7 @@ mod tests {
                 Point {
                     name: format!("complete-k5-h{h}-s1"),
                     config,
+                    reused: None,
                 }
             })
             .collect();

@@ -90,7 +90,7 @@ pub fn write_learning_curves(points: &[&Point], dir: &Path) -> anyhow::Result<Ve
     let (axes, mut runs): (Vec<[String; AXES]>, Vec<Vec<Curve>>) = group_in_order(
         points
             .iter()
-            .map(|p| (axes_of(p), curve_of(p, &dir.join(&p.name)))),
+            .map(|p| (axes_of(p), curve_of(p, &p.run_dir(dir)))),
     )
     .into_iter()
     .unzip();

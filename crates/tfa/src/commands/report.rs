@@ -74,7 +74,7 @@ fn report_text(
           | point | iterations | wall time (min) | thesis (h) |\n|---|---:|---:|---:|\n";
     let mut total_s = 0.0;
     for (p, o) in outcomes {
-        let wall = QualityColumns::of(o, &dir.join(&p.name), &p.config).train_wall_s;
+        let wall = QualityColumns::of(o, &p.run_dir(dir), &p.config).train_wall_s;
         total_s += wall.unwrap_or(0.0);
         let _ = writeln!(
             s,
