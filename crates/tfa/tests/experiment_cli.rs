@@ -129,13 +129,14 @@ fn grid_trains_evaluates_resumes_and_tabulates() {
     let stdout = status(1);
     assert!(
         stdout.contains("complete-k3-h16-s4: 1/1 iterations, evaluated")
-            && stdout.contains("2 of 2 points trained"),
+            && stdout.contains("2 of 2 points trained; no iterations left"),
         "{stdout}"
     );
     let stdout = status(2);
     assert!(
         stdout.contains("reduced-k3-h16-s4: 1/2 iterations\n")
-            && stdout.contains("0 of 2 points trained"),
+            && stdout.contains("0 of 2 points trained; 2 iterations left, ≈ 0.0 h at the ")
+            && stdout.contains(" s per iteration measured over the grid's 2 trained iterations"),
         "{stdout}"
     );
     let metrics = std::fs::read_to_string(exp.join(points[0]).join("metrics.csv")).unwrap();
@@ -278,7 +279,11 @@ fn reproduction_grid_status_lists_both_halves() {
         lines[27],
         "walk-complete-k2-h228-s1: 0/700 iterations, fine-tune 0/400, fine-tune 0/300"
     );
-    assert!(lines[54].ends_with("0 of 54 points trained"), "{stdout}");
+    // 27 × 700 + 27 × (700 + 400 + 300) iterations.
+    assert!(
+        lines[54].ends_with("0 of 54 points trained; 56700 iterations left (none timed yet)"),
+        "{stdout}"
+    );
     assert!(
         std::fs::read_dir(&root).unwrap().next().is_none(),
         "--status wrote nothing"

@@ -530,11 +530,48 @@ fn fine_tune_done(config: &TrainConfig, dir: &Path) -> anyhow::Result<bool> {
     Ok(true)
 }
 
+/// Iterations a stage of a point still has to train, and the wall time (s) and count of the
+/// iterations its `metrics.csv` has timed.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+struct Remaining {
+    iterations: u64,
+    timed_s: f64,
+    timed: u64,
+}
+
+impl Remaining {
+    /// Adds the stage in `run` that trains to `target` iterations and has trained `done`.
+    fn add(&mut self, run: &Path, target: u64, done: u64) {
+        self.iterations += target.saturating_sub(done);
+        if let Ok(rows) = ppo::run::read_metrics(&run.join(ppo::run::METRICS_FILE), done) {
+            self.timed_s += rows.iter().map(|m| m.iteration_seconds()).sum::<f64>();
+            self.timed += rows.len() as u64;
+        }
+    }
+
+    /// "N iterations left, ≈ H h at S s per iteration (measured over the grid's runs)".
+    fn describe(&self) -> String {
+        match (self.iterations, self.timed) {
+            (0, _) => "no iterations left".into(),
+            (n, 0) => format!("{n} iterations left (none timed yet)"),
+            (n, timed) => {
+                let per = self.timed_s / timed as f64;
+                format!(
+                    "{n} iterations left, ≈ {:.1} h at the {per:.1} s per iteration measured over \
+                     the grid's {timed} trained iterations",
+                    n as f64 * per / 3600.0
+                )
+            }
+        }
+    }
+}
+
 /// `tfa experiment --status`: one line per point (iterations trained of the grid's, those of its
 /// fine-tuning stages, whether it is evaluated, input files changed since it trained), then the
-/// count of finished points.
+/// count of finished points and the training time left at the iteration time measured so far.
 fn print_status(points: &[Point], dir: &Path) -> anyhow::Result<()> {
     let mut finished = 0;
+    let mut remaining = Remaining::default();
     for point in points {
         let run = point.run_dir(dir);
         let changed = match stored_run(point, &run)? {
@@ -550,6 +587,7 @@ fn print_status(points: &[Point], dir: &Path) -> anyhow::Result<()> {
         };
         let target = point.config.ppo.iterations as u64;
         let done = iterations_done(&run)?;
+        remaining.add(&run, target, done);
         let mut line = format!("{}: {done}/{target} iterations", point.name);
         if let Some(reused) = &point.reused {
             line += &format!(" (reused: {})", reused.display());
@@ -557,6 +595,7 @@ fn print_status(points: &[Point], dir: &Path) -> anyhow::Result<()> {
         let mut complete = done >= target;
         for (stage_dir, stage) in super::train::fine_tune_stages(&point.config, &run) {
             let tuned = iterations_done(&stage_dir)?;
+            remaining.add(&stage_dir, stage.iterations as u64, tuned);
             line += &format!(", fine-tune {tuned}/{}", stage.iterations);
             complete &= tuned >= stage.iterations as u64;
         }
@@ -581,9 +620,10 @@ fn print_status(points: &[Point], dir: &Path) -> anyhow::Result<()> {
         println!("{line}");
     }
     println!(
-        "{}: {finished} of {} points trained",
+        "{}: {finished} of {} points trained; {}",
         dir.display(),
-        points.len()
+        points.len(),
+        remaining.describe()
     );
     Ok(())
 }
