@@ -55,26 +55,47 @@ fn aggregate<R, K: PartialEq>(
     group_in_order(rows)
         .into_iter()
         .map(|(k, rows)| {
-            let stats =
-                std::array::from_fn(|i| mean_sd(&rows.iter().map(|v| v[i]).collect::<Vec<_>>()));
+            let stats = std::array::from_fn(|i| {
+                // A ratio over a flat reference is infinite: not a value to average.
+                let finite: Vec<f64> = rows
+                    .iter()
+                    .map(|v| v[i])
+                    .filter(|x| x.is_finite())
+                    .collect();
+                match finite.len() {
+                    0 => (f64::NAN, f64::NAN),
+                    1 => (finite[0], f64::NAN),
+                    _ => mean_sd(&finite),
+                }
+            });
             (k, rows.len(), stats)
         })
         .collect()
 }
 
+/// Mean ± sd per measure; the mean alone from one finite value, `-` from none.
 fn md_stats(stats: &[(f64, f64); 6]) -> String {
     stats
         .iter()
         .zip(MD_DIGITS)
-        .map(|(&(m, s), d)| format!("{m:.d$} ± {s:.d$} |"))
+        .map(|(&(m, s), d)| match (m.is_nan(), s.is_nan()) {
+            (true, _) => "- |".to_string(),
+            (false, true) => format!("{m:.d$} |"),
+            (false, false) => format!("{m:.d$} ± {s:.d$} |"),
+        })
         .collect::<Vec<_>>()
         .join(" ")
 }
 
+/// Mean and sd per measure, empty where undefined.
 fn csv_stats(stats: &[(f64, f64); 6]) -> Vec<String> {
+    let cell = |x: f64| match x.is_nan() {
+        true => String::new(),
+        false => x.to_string(),
+    };
     stats
         .iter()
-        .flat_map(|&(m, s)| [m.to_string(), s.to_string()])
+        .flat_map(|&(m, s)| [cell(m), cell(s)])
         .collect()
 }
 
@@ -90,7 +111,7 @@ pub fn left_right_seeds_markdown(configs: &[SeedRuns<'_, LeftRightRow>]) -> Stri
     let mut s = String::from(
         "Table 4.6 over seeds — symmetry of the left leg against the right (X_u = right) per joint: \
          each measure as mean ± sample sd over the configuration's seeds with complete gait cycles \
-         (`seeds`); RMSE (Eq. 3.9), symmetry angle (Eq. 3.10, mean and mean absolute), trend \
+         (`seeds`; the value alone where one seed has a finite one, `-` where none has); RMSE (Eq. 3.9), symmetry angle (Eq. 3.10, mean and mean absolute), trend \
          symmetry TS, range-amplitude ratio (left/right), phase offset.\n\n",
     );
     let _ = writeln!(s, "| Configuration | Joint | seeds | {MD_HEADER}");
@@ -136,7 +157,8 @@ pub fn model_imitation_seeds_markdown(configs: &[SeedRuns<'_, ModelImitationRow>
     let mut s = String::from(
         "Table 4.7 over seeds — symmetry of the model against the imitation data per leg and joint \
          (X_u = imitation): each measure as mean ± sample sd over the configuration's seeds with \
-         complete gait cycles (`seeds`); range ratio = model/imitation.\n\n",
+         complete gait cycles (`seeds`; the value alone where one seed has a finite one, `-` where none \
+         has); range ratio = model/imitation.\n\n",
     );
     let _ = writeln!(s, "| Configuration | Leg | Joint | seeds | {MD_HEADER}");
     let _ = writeln!(s, "|---|---|---|---:|{MD_RULE}");
@@ -236,10 +258,19 @@ mod tests {
             (agg[1].0, agg[1].1, agg[1].2[0]),
             (Joint::Knee, 2, (6.0, 8f64.sqrt()))
         );
-        assert_eq!(
-            (agg[2].0, agg[2].1, agg[2].2[0]),
-            (Joint::Ankle, 1, (6.0, 0.0))
-        );
+        let (joint, n, ankle) = agg[2];
+        assert_eq!((joint, n, ankle[0].0), (Joint::Ankle, 1, 6.0));
+        assert!(ankle[0].1.is_nan(), "one seed: no sd");
+        let one = md_stats(&ankle);
+        assert!(one.starts_with("6.00 | ") && !one.contains('±'), "{one}");
+        // An infinite ratio (flat reference) is left out; none finite reads "-".
+        let mut flat = a;
+        flat[0].measures.trend.range_amplitude_ratio = f64::INFINITY;
+        let agg = aggregate(&[&flat[..], &c[..]], |r| r.joint, |r| &r.measures);
+        assert_eq!((agg[0].2[4].0, agg[0].2[4].1.is_nan()), (0.5, true));
+        let agg = aggregate(&[&flat[..1]], |r| r.joint, |r| &r.measures);
+        assert!(md_stats(&agg[0].2).contains("| - |"));
+        assert!(csv_stats(&agg[0].2)[8..10].iter().all(String::is_empty));
 
         let md = left_right_seeds_markdown(std::slice::from_ref(&config));
         assert!(

@@ -110,10 +110,11 @@ fn grid_trains_evaluates_resumes_and_tabulates() {
     ] {
         assert!(report.contains(part), "{part}: {report}");
     }
+    // Figure links relative to each report, absolute paths too.
+    assert!(report.contains("](learning_curves.png)"), "{report}");
     assert_eq!(
         std::fs::read_to_string(&copy).unwrap(),
-        report,
-        "absolute links: the same"
+        report.replace("](learning_curves.png)", "](../mini/learning_curves.png)"),
     );
     let after = std::fs::read_to_string(exp.join(points[0]).join("eval/episodes.csv")).unwrap();
     assert_eq!(before, after);
@@ -189,13 +190,14 @@ fn grid_reuses_the_finished_runs_of_another_experiment() {
     let shared = dir.join("mini/complete-k3-h16-s4");
     let checkpoint = std::fs::read(shared.join("checkpoint.bin")).unwrap();
     let metrics = std::fs::read_to_string(shared.join("metrics.csv")).unwrap();
+    let shared_eval = std::fs::read_to_string(shared.join("eval/config.toml")).unwrap();
 
-    let second = |name: &str, steps: usize, reuse: &str| {
+    let second_n = |name: &str, iterations: usize, steps: usize, reuse: &str| {
         let path = dir.join(format!("{name}.toml"));
         std::fs::write(
             &path,
             format!(
-                "name = \"{name}\"\nroot = {root:?}\nreuse = [{reuse}]\n\n[train]\niterations = 1\n\
+                "name = \"{name}\"\nroot = {root:?}\nreuse = [{reuse}]\n\n[train]\niterations = {iterations}\n\
                  workers = 1\nsteps = {steps}\nminibatch = {steps}\ncheckpoint_every = 1\n\n[grid]\n\
                  obs = [\"complete\"]\ncategories = [3, 2]\nhidden = [16]\nseeds = [4]\n\n\
                  [eval]\nepisodes = 2\nseed = 1\n",
@@ -205,6 +207,7 @@ fn grid_reuses_the_finished_runs_of_another_experiment() {
         .unwrap();
         path
     };
+    let second = |name: &str, steps: usize, reuse: &str| second_n(name, 1, steps, reuse);
     let grid2 = second("mini2", 64, "\"mini\"");
     let status = ok(&["experiment", grid2.to_str().unwrap(), "--status"]);
     assert!(
@@ -218,9 +221,18 @@ fn grid_reuses_the_finished_runs_of_another_experiment() {
     let stdout = ok(&["experiment", grid2.to_str().unwrap()]);
     assert_eq!(stdout.matches("reused: trained by").count(), 1, "{stdout}");
     let exp2 = dir.join("mini2");
+    // Not trained again: its folder here holds only this grid's evaluation of the reused run, and
+    // the other grid's evaluation is left as it was.
+    let own = exp2.join("complete-k3-h16-s4");
+    assert!(own.join("eval/summary.md").is_file() && !own.join("config.toml").exists());
+    let reused_eval = std::fs::read_to_string(own.join("eval/config.toml")).unwrap();
     assert!(
-        !exp2.join("complete-k3-h16-s4").exists(),
-        "not trained again"
+        reused_eval.contains("mini/complete-k3-h16-s4"),
+        "{reused_eval}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(shared.join("eval/config.toml")).unwrap(),
+        shared_eval
     );
     assert!(exp2.join("complete-k2-h16-s4/checkpoint.bin").is_file());
     let csv = std::fs::read_to_string(exp2.join("experiment.csv")).unwrap();
@@ -228,6 +240,12 @@ fn grid_reuses_the_finished_runs_of_another_experiment() {
         csv.contains("\ncomplete-k3-h16-s4,complete,3,16,4,1,2,")
             && csv.contains("\ncomplete-k2-h16-s4,complete,2,16,4,1,2,"),
         "{csv}"
+    );
+    let stdout = ok(&["experiment", grid2.to_str().unwrap()]);
+    assert_eq!(
+        stdout.matches("reused: trained by").count(),
+        1,
+        "again: {stdout}"
     );
     assert_eq!(
         std::fs::read(shared.join("checkpoint.bin")).unwrap(),
@@ -245,6 +263,33 @@ fn grid_reuses_the_finished_runs_of_another_experiment() {
     assert!(
         dir.join("mini3/complete-k3-h16-s4/checkpoint.bin")
             .is_file()
+    );
+
+    // A run that has trained a different number of iterations is another policy: not reused,
+    // with a note (the point trains here).
+    let out = tfa(&[
+        "experiment",
+        second_n("mini5", 2, 64, "\"mini\"").to_str().unwrap(),
+        "--status",
+    ]);
+    let note = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        note.contains("complete-k3-h16-s4: ")
+            && note.contains("has the same configuration at 1/2 iterations, not reused"),
+        "{note}"
+    );
+
+    // A report into a folder that does not exist is refused before anything trains.
+    let missing = dir.join("no-such-folder/r.md");
+    let err = fails(&[
+        "experiment",
+        grid3.to_str().unwrap(),
+        "--report",
+        missing.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("no-such-folder does not exist") && err.trim_end().lines().count() == 1,
+        "{err}"
     );
 
     // The grid's own name, or a path, is refused in one line naming the file.

@@ -201,7 +201,8 @@ pub fn seeds_table(rows: &[SeedRow<'_>]) -> (String, String) {
     let mut md = String::from(
         "# Experiment results per configuration\n\nMean ± sample sd over the seeds of each \
          configuration (each seed's figure is its `tfa eval`: mean episode length and return, the \
-         pooled gait-quality measures); `-`: no seed measured it. Range: P95 − P5 span over the \
+         pooled gait-quality measures; the value alone where one seed measured it); `-`: no seed \
+         measured it. Range: P95 − P5 span over the \
          reference's. Step imbalance: |R − L| / max(R, L) of the heel strikes; beyond parity: without the one step \
          a record that starts and ends on the same foot has more on it. TS: mean trend symmetry \
          of Table 4.7 (shape only). Wall: training time.\n\n| configuration | seeds |",
@@ -223,6 +224,10 @@ pub fn seeds_table(rows: &[SeedRow<'_>]) -> (String, String) {
             if values.is_empty() {
                 md += " - |";
                 csv += ",,";
+            } else if values.len() == 1 {
+                // One seed: no spread to show.
+                md += &format!(" {:.digits$} |", values[0]);
+                csv += &format!(",{},", values[0]);
             } else {
                 let (mean, sd) = mean_sd(&values);
                 md += &format!(" {mean:.digits$} ± {sd:.digits$} |");
@@ -295,9 +300,6 @@ mod tests {
             md.contains("| a | 2 | 200.0 ± 141.4 | 20.00 ± 14.14 | 1.500 ± 0.707 |"),
             "{md}"
         );
-        assert!(
-            md.contains("| b | 1 | 900.0 ± 0.0 | 50.00 ± 0.00 | - |"),
-            "{md}"
-        );
+        assert!(md.contains("| b | 1 | 900.0 | 50.00 | - |"), "{md}");
     }
 }

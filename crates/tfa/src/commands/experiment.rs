@@ -299,24 +299,64 @@ impl Point {
 
 /// Points the grid's `reuse` experiments (under `root`) have trained: each point whose own folder
 /// in `dir` holds no run takes the first `<root>/<other>/<point>` with the same configuration that
-/// has trained every iteration and fine-tuning stage.
-fn resolve_reuse(points: &mut [Point], spec: &ExperimentSpec, dir: &Path) -> anyhow::Result<()> {
+/// has trained exactly the point's iterations in every stage (a run trained further is another
+/// policy). Returns a notice per matching run that is not finished there (the point then trains in
+/// its own folder, unless that grid finishes it first).
+fn resolve_reuse(
+    points: &mut [Point],
+    spec: &ExperimentSpec,
+    dir: &Path,
+) -> anyhow::Result<Vec<String>> {
+    let mut notices = Vec::new();
     for point in points.iter_mut() {
         if dir.join(&point.name).join(CONFIG_FILE).is_file() {
             continue;
         }
         for other in &spec.reuse {
             let run = spec.root.join(other).join(&point.name);
-            let finished = matches!(stored_run(point, &run)?, StoredRun::Same(_))
-                && iterations_done(&run)? >= point.config.ppo.iterations as u64
-                && fine_tune_done(&point.config, &run)?;
-            if finished {
+            if !matches!(stored_run(point, &run)?, StoredRun::Same(_)) {
+                continue;
+            }
+            let mut stages = vec![(run.clone(), point.config.ppo.iterations as u64)];
+            stages.extend(
+                super::train::fine_tune_stages(&point.config, &run)
+                    .into_iter()
+                    .map(|(stage_dir, stage)| (stage_dir, stage.iterations as u64)),
+            );
+            let mut progress = Vec::new();
+            for (stage_dir, target) in &stages {
+                progress.push((iterations_done(stage_dir)?, *target));
+            }
+            if progress.iter().all(|(done, target)| done == target) {
                 point.reused = Some(run);
                 break;
             }
+            let shown: Vec<String> = progress.iter().map(|(d, t)| format!("{d}/{t}")).collect();
+            notices.push(format!(
+                "{}: {} has the same configuration at {} iterations, not reused (reused once it \
+                 has trained exactly {})",
+                point.name,
+                run.display(),
+                shown.join(" + "),
+                stages
+                    .iter()
+                    .map(|(_, t)| t.to_string())
+                    .collect::<Vec<_>>()
+                    .join(" + ")
+            ));
         }
     }
-    Ok(())
+    Ok(notices)
+}
+
+/// A point's evaluation folder: `eval/` of its final stage, or, for a reused run, `eval/` in the
+/// point's own folder of this grid (this grid's `[eval]` settings; the other grid's files are left
+/// as they are).
+fn eval_dir(point: &Point, dir: &Path) -> PathBuf {
+    match point.reused {
+        Some(_) => dir.join(&point.name).join("eval"),
+        None => super::train::final_stage_dir(&point.config, &point.run_dir(dir)).join("eval"),
+    }
 }
 
 /// The points of `spec` on top of `base` (read from `spec.base` when set), in file order (env,
@@ -599,9 +639,7 @@ fn print_status(points: &[Point], dir: &Path) -> anyhow::Result<()> {
             line += &format!(", fine-tune {tuned}/{}", stage.iterations);
             complete &= tuned >= stage.iterations as u64;
         }
-        let evaluated = super::train::final_stage_dir(&point.config, &run)
-            .join("eval/summary.md")
-            .is_file();
+        let evaluated = eval_dir(point, dir).join("summary.md").is_file();
         if complete {
             finished += 1;
             line += if evaluated {
@@ -662,7 +700,19 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     let mut points = points(&spec, &base).with_context(|| args.grid.display().to_string())?;
     let dir = spec.root.join(&spec.name);
     crate::io::refuse_run_folder(&dir, "root/name")?;
-    resolve_reuse(&mut points, &spec, &dir)?;
+    for notice in resolve_reuse(&mut points, &spec, &dir)? {
+        eprintln!("tfa: note: {notice}");
+    }
+    if let Some(parent) = args.report.as_deref().and_then(Path::parent) {
+        // Checked before hours of training, not after the first point.
+        if !parent.as_os_str().is_empty() && !parent.is_dir() {
+            bail!(
+                "--report {}: folder {} does not exist",
+                args.report.as_deref().unwrap_or(parent).display(),
+                parent.display()
+            );
+        }
+    }
     if args.status {
         return print_status(&points, &dir);
     }
@@ -702,7 +752,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             deterministic: spec.eval.deterministic,
             seed: spec.eval.seed,
             cycles: spec.eval.cycles,
-            out: None,
+            out: point.reused.as_ref().map(|_| eval_dir(point, &dir)),
             env_config: None,
             predictor: None,
             allow_changed_inputs: args.allow_changed_inputs,
@@ -713,13 +763,15 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         // The tables and figures of the points evaluated so far: a grid stopped half-way (they
         // take hours) still leaves its results.
         files = write_combined(&outcomes, &dir)?;
-        files.extend(super::report::write_report(
+        let report = super::report::write_report(
             &spec.name,
             points.len(),
             &outcomes,
             &dir,
+            &files,
             args.report.as_deref(),
-        )?);
+        )?;
+        files.extend(report);
     }
     println!("{}: {} points", dir.display(), points.len());
     for f in files {
@@ -741,7 +793,16 @@ fn write_combined(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Res
         .filter_map(|(p, o)| o.report.as_ref().map(|r| (p.name.as_str(), r)))
         .collect();
     if !with_cycles.is_empty() {
-        let imitation = outcomes.iter().find_map(|(_, o)| o.imitation.as_ref());
+        // The overlay's reference line only when every point imitates the same data (a grid of
+        // 175-FIX and AB06 variants has no one reference).
+        let imitation_file = |p: &Point| p.config.environment.as_ref().map(|e| e.imitation.clone());
+        let one_imitation = outcomes
+            .iter()
+            .all(|(p, _)| imitation_file(p) == imitation_file(outcomes[0].0));
+        let imitation = outcomes
+            .iter()
+            .find_map(|(_, o)| o.imitation.as_ref())
+            .filter(|_| one_imitation);
         files.extend(
             write_comparison(&with_cycles, imitation, dir)
                 .with_context(|| format!("writing the comparison into {}", dir.display()))?,
@@ -1241,19 +1302,19 @@ mod tests {
                 .lines()
                 .nth(1)
                 .unwrap()
-                .starts_with("complete-k5-h100,1,1,0,1,0,")
+                .starts_with("complete-k5-h100,1,1,,1,,")
         );
         let md = std::fs::read_to_string(dir.join("experiment.md")).unwrap();
         assert!(
             md.contains("| 1.000 ± 0.500 |") && md.contains("| 11/12 |"),
             "{md}"
         );
-        // Tables 4.6/4.7 over seeds: one seed per configuration here, so sd 0; the imitation
+        // Tables 4.6/4.7 over seeds: one seed per configuration here, so no sd; the imitation
         // against itself has RMSE 0 on every leg and joint.
         let over_seeds = std::fs::read_to_string(dir.join("symmetry_model_imitation_seeds.md"))
             .expect("symmetry_model_imitation_seeds.md");
         assert!(
-            over_seeds.contains("| complete-k5-h312 | right | hip | 1 | 0.00 ± 0.00 |"),
+            over_seeds.contains("| complete-k5-h312 | right | hip | 1 | 0.00 |"),
             "{over_seeds}"
         );
         let over_seeds = std::fs::read_to_string(dir.join("symmetry_left_right_seeds.csv"))

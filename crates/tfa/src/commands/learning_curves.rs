@@ -10,6 +10,8 @@
 
 use std::path::{Path, PathBuf};
 
+use anyhow::Context as _;
+
 use gait_analysis::stats::group_in_order;
 use ppo::plot::{SeedCurves, learning_curves_over_seeds};
 use ppo::run::{METRICS_FILE, read_metrics};
@@ -116,6 +118,20 @@ pub fn write_learning_curves(points: &[&Point], dir: &Path) -> anyhow::Result<Ve
         let path = dir.join(name);
         learning_curves_over_seeds(&path, &curves, &title)?;
         files.push(path);
+    }
+    // The figures of an earlier layout (a grid part-way has fewer varying axes) would read as
+    // current ones: remove them.
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let path = entry.path();
+        let stale = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .is_some_and(|n| n.starts_with("learning_curves") && n.ends_with(".png"))
+            && !files.contains(&path);
+        if stale {
+            std::fs::remove_file(&path)
+                .with_context(|| format!("removing the stale figure {}", path.display()))?;
+        }
     }
     Ok(files)
 }

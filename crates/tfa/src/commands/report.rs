@@ -23,44 +23,53 @@ const SECTIONS: [(&str, &str); 4] = [
     ("symmetry_model_imitation_seeds.md", "Table 4.7 over seeds"),
 ];
 
-/// How `link` (a path as the program sees it) reads from a markdown file at `from`: relative to
-/// `from`'s folder when both are relative paths without `..`, else unchanged.
-fn link_from(from: &Path, link: &Path) -> String {
-    let plain = |p: &Path| {
-        p.components()
-            .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
-    };
-    let folder = from.parent().unwrap_or(Path::new(""));
-    if !(plain(folder) && plain(link)) {
-        return link.display().to_string();
+/// `path` made absolute against `cwd` with `.` and `..` resolved lexically.
+fn lexical_absolute(cwd: &Path, path: &Path) -> Vec<std::ffi::OsString> {
+    let mut parts = Vec::new();
+    for c in cwd.join(path).components() {
+        match c {
+            Component::Normal(name) => parts.push(name.to_os_string()),
+            Component::ParentDir => {
+                parts.pop();
+            }
+            Component::RootDir | Component::Prefix(_) | Component::CurDir => {}
+        }
     }
-    let (folder, link): (Vec<_>, Vec<_>) = (
-        folder
-            .components()
-            .filter(|c| matches!(c, Component::Normal(_)))
-            .collect(),
-        link.components()
-            .filter(|c| matches!(c, Component::Normal(_)))
-            .collect(),
-    );
+    parts
+}
+
+/// How `link` (a path as the program sees it) reads from a markdown file at `from`: relative to
+/// `from`'s folder (either path may be absolute or hold `..`).
+fn link_from(from: &Path, link: &Path) -> String {
+    let cwd = std::env::current_dir().unwrap_or_default();
+    link_from_in(&cwd, from, link)
+}
+
+/// [`link_from`] with the working directory `cwd`.
+fn link_from_in(cwd: &Path, from: &Path, link: &Path) -> String {
+    let folder = lexical_absolute(cwd, from.parent().unwrap_or(Path::new("")));
+    let link = lexical_absolute(cwd, link);
     let common = folder.iter().zip(&link).take_while(|(a, b)| a == b).count();
     let mut out = PathBuf::new();
     for _ in common..folder.len() {
         out.push("..");
     }
     for c in &link[common..] {
-        out.push(c.as_os_str());
+        out.push(c);
     }
     out.display().to_string()
 }
 
 /// The report text for a markdown file at `at`, from the grid `name` of `total` points, the
-/// evaluated `outcomes` (their runs in `dir/<point>`) and the files already written into `dir`.
+/// evaluated `outcomes` (their runs in `dir/<point>`, or the runs they reuse) and the files just
+/// written into `dir` (`written`: only these are included, so a figure or table of an earlier
+/// layout of the grid is not).
 fn report_text(
     name: &str,
     total: usize,
     outcomes: &[(&Point, EvalOutcome)],
     dir: &Path,
+    written: &[PathBuf],
     at: &Path,
 ) -> String {
     let mut s = format!(
@@ -70,30 +79,41 @@ fn report_text(
         outcomes.len()
     );
     s += "## Cost\n\nTraining wall time per point (Σ of its iterations' times, every fine-tuning stage \
-          included, on the machine that trained it), beside the thesis's 52 hours per run.\n\n\
+          included, on the machine that trained it), beside the thesis's 52 hours per run. A point \
+          reused from another grid (`reuse`) shows that grid's run and is not in this grid's total.\n\n\
           | point | iterations | wall time (min) | thesis (h) |\n|---|---:|---:|---:|\n";
-    let mut total_s = 0.0;
+    let (mut total_s, mut trained_here) = (0.0, 0);
     for (p, o) in outcomes {
         let wall = QualityColumns::of(o, &p.run_dir(dir), &p.config).train_wall_s;
-        total_s += wall.unwrap_or(0.0);
+        let label = match &p.reused {
+            Some(run) => format!("{} (reused: {})", p.name, run.display()),
+            None => {
+                total_s += wall.unwrap_or(0.0);
+                trained_here += 1;
+                p.name.clone()
+            }
+        };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {THESIS_RUN_HOURS:.0} |",
-            p.name,
+            "| {label} | {} | {} | {THESIS_RUN_HOURS:.0} |",
             p.config.ppo.iterations,
             wall.map_or("-".to_string(), |w| format!("{:.1}", w / 60.0))
         );
     }
     let _ = writeln!(
         s,
-        "| **all {}** | | **{:.1}** ({:.2} h) | {:.0} |\n",
-        outcomes.len(),
+        "| **all {trained_here} trained here** | | **{:.1}** ({:.2} h) | {:.0} |\n",
         total_s / 60.0,
         total_s / 3600.0,
-        THESIS_RUN_HOURS * outcomes.len() as f64
+        THESIS_RUN_HOURS * trained_here as f64
     );
+    let is_written = |path: &Path| written.iter().any(|w| w == path);
     for (file, heading) in SECTIONS {
-        if let Ok(text) = std::fs::read_to_string(dir.join(file)) {
+        let path = dir.join(file);
+        if !is_written(&path) {
+            continue;
+        }
+        if let Ok(text) = std::fs::read_to_string(&path) {
             // The section's own title line becomes this heading.
             let body = text.strip_prefix('#').map_or(text.as_str(), |t| {
                 t.split_once('\n').map_or("", |(_, rest)| rest)
@@ -101,15 +121,13 @@ fn report_text(
             let _ = write!(s, "## {heading}\n\n{}\n", body.trim_start());
         }
     }
-    let mut figures: Vec<PathBuf> = std::fs::read_dir(dir)
-        .into_iter()
-        .flatten()
-        .flatten()
-        .map(|e| e.path())
+    let mut figures: Vec<&PathBuf> = written
+        .iter()
         .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("learning_curves") && n.ends_with(".png"))
+            p.parent() == Some(dir)
+                && p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with("learning_curves") && n.ends_with(".png"))
         })
         .collect();
     figures.sort();
@@ -117,7 +135,7 @@ fn report_text(
         s += "## Learning curves (Fig. 4.1, mean ± sd over seeds)\n\n";
         for f in figures {
             let label = f.file_stem().and_then(|n| n.to_str()).unwrap_or("figure");
-            let _ = writeln!(s, "![{label}]({})\n", link_from(at, &f));
+            let _ = writeln!(s, "![{label}]({})\n", link_from(at, f));
         }
     }
     s
@@ -129,14 +147,21 @@ pub fn write_report(
     total: usize,
     outcomes: &[(&Point, EvalOutcome)],
     dir: &Path,
+    written: &[PathBuf],
     extra: Option<&Path>,
 ) -> anyhow::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     let own = dir.join("report.md");
-    write_atomic(&own, &report_text(name, total, outcomes, dir, &own))?;
+    write_atomic(
+        &own,
+        &report_text(name, total, outcomes, dir, written, &own),
+    )?;
     files.push(own);
     if let Some(path) = extra {
-        write_atomic(path, &report_text(name, total, outcomes, dir, path))?;
+        write_atomic(
+            path,
+            &report_text(name, total, outcomes, dir, written, path),
+        )?;
         files.push(path.to_path_buf());
     }
     Ok(files)
@@ -158,7 +183,15 @@ mod tests {
             "learning_curves_thesis-k2.png"
         );
         assert_eq!(link_from(Path::new("r.md"), fig), fig.display().to_string());
-        let absolute = Path::new("/tmp/x/l.png");
-        assert_eq!(link_from(Path::new("docs/r.md"), absolute), "/tmp/x/l.png");
+        // Absolute paths and `..` on either side: still relative to the report's folder.
+        let cwd = Path::new("/repo");
+        let at = |from: &str, link: &str| link_from_in(cwd, Path::new(from), Path::new(link));
+        assert_eq!(at("docs/r.md", "/tmp/x/l.png"), "../../tmp/x/l.png");
+        assert_eq!(
+            at("/repo/docs/r.md", "results/a/l.png"),
+            "../results/a/l.png"
+        );
+        assert_eq!(at("docs/r.md", "../runs/a/l.png"), "../../runs/a/l.png");
+        assert_eq!(at("./docs/../docs/r.md", "/repo/docs/l.png"), "l.png");
     }
 }
