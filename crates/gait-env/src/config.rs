@@ -17,16 +17,22 @@
 //!   [`EpisodeConfig::first_frame_share`], a share of episodes that start at frame 0 all the same
 //!   (the evaluation protocol's start, otherwise met once in ~1 000 episodes);
 //! - **early termination** — [`EpisodeConfig::max_pose_error`], [`EpisodeConfig::max_pelvis_height_error`],
-//!   [`EpisodeConfig::max_pelvis_tilt_error`]: the episode is *terminated* (no bootstrapping) once the
+//!   [`EpisodeConfig::max_pelvis_tilt_error`], [`EpisodeConfig::max_pelvis_position_error`] (and
+//!   [`EpisodeConfig::terminate_on_repeated_step`]: a foot put down twice in one swing): the episode
+//!   is *terminated* (no bootstrapping) once the
 //!   pose strays from the reference, so the value of a state the policy cannot recover from is not
 //!   learned from a long tail of low imitation reward (DeepMimic ends on a fall; a pose bound also ends
 //!   the skating/hopping states that never fall);
 //! - **phase input** — [`EnvConfig::phase_input`]: sin/cos of the reference's gait-cycle phase appended
 //!   to the observation ([`crate::phase`]), so the policy knows which target comes next;
 //!
-//! and a reward term against foot slip — [`RewardConfig::slip_weight`] (not in DeepMimic, whose
+//! - **foot placement** — [`RewardConfig::end_effector_weight`]: DeepMimic's end-effector term r_e
+//!   on the contact spheres relative to the pelvis ([`crate::feet`]);
+//!
+//! a reward term against foot slip — [`RewardConfig::slip_weight`] (not in DeepMimic, whose
 //! characters imitate contact-consistent motion capture; here the thesis data itself slides, see
-//! `docs/walking.md`).
+//! `docs/walking.md`) — and a penalty on loading the feet out of the reference's contact schedule,
+//! [`RewardConfig::contact_weight`] ([`crate::contact_schedule`], Siekmann et al. 2021).
 
 use std::path::{Path, PathBuf};
 

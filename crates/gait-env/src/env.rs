@@ -610,6 +610,12 @@ impl GaitEnv {
         self.start + self.steps
     }
 
+    /// The current episode's pelvis origin (`pelvis_tx`, `pelvis_tz` subtracted from the
+    /// imitation data; zero without `start_at_origin`, [`Imitation::origin`]).
+    pub fn origin(&self) -> [f64; 2] {
+        self.origin
+    }
+
     /// Starts an episode: imitation frame 0 (or a seeded random frame with `random_start`),
     /// coordinates and speeds from the data. Returns the first observation.
     pub fn reset(&mut self) -> Result<&[f32], EnvError> {
@@ -811,10 +817,18 @@ impl GaitEnv {
             ObsLayout::Augmented => {
                 let representable = plan.write_reduced(data, obs);
                 let (reduced, muscles) = obs.split_at_mut(N_REDUCED);
-                if let Some(p) = &spec.predictor {
-                    p.predict(reduced, muscles);
+                let Some(p) = &spec.predictor else {
+                    return representable;
+                };
+                p.predict(reduced, muscles);
+                // A predictor far outside its training data may overflow: such a value is not
+                // an observation (written as 0, like an unrepresentable sensed one).
+                let mut finite = true;
+                for m in muscles.iter_mut().filter(|m| !m.is_finite()) {
+                    *m = 0.0;
+                    finite = false;
                 }
-                representable
+                representable && finite
             }
         }
     }

@@ -19,7 +19,8 @@ use musculo::sim::InitialState;
 use crate::error::EnvError;
 use crate::reward::IMITATION_COORDINATES;
 
-/// Relative tolerance on the frame spacing against the control step.
+/// Tolerance on the frame spacing against the control step: relative for steps of a second or more,
+/// else this many seconds (plus 1 ns for round-off).
 const DT_TOLERANCE: f64 = 1e-6;
 
 /// Imitation data resolved against the model.

@@ -3,8 +3,8 @@
 //! Eq. 3.4–3.8), episodes that reset to the imitation data and end by termination (fall, non-finite
 //! state) or truncation (time limit), a parallel [`VecEnv`], and recording to MCAP (Foxglove) and
 //! OpenSim `.mot`. The walking levers (reference-state initialisation, early termination on the
-//! pose, a gait-phase input, a foot-slip penalty; [`config`]) are options, off in the thesis
-//! configuration.
+//! pose, a gait-phase input, foot-slip, foot-placement and contact-schedule terms; [`config`]) are
+//! options, off in the thesis configuration.
 //!
 //! gait-env knows nothing of PPO: observations are flat `f32` buffers, actions `&[f32]` (the 17
 //! simulator controls), and [`Policy`] / [`MusclePredictor`] are the interfaces other crates implement.

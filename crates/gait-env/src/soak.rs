@@ -25,7 +25,7 @@ pub struct SoakReport {
     /// Environment steps taken.
     pub steps: u64,
     /// Episodes ended by a fall (pelvis too low) or, with early termination configured, by the pose
-    /// straying from the reference.
+    /// straying from the reference or a repeated step.
     pub falls: u64,
     /// Episodes ended by the time limit.
     pub truncations: u64,

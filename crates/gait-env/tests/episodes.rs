@@ -233,6 +233,41 @@ fn augmented_observation_appends_the_prediction() {
     assert_eq!(obs[90], 0.5 + 44.0 / 100.0);
 }
 
+/// A predictor that overflows: its output is not an observation.
+struct OverflowingPredictor;
+
+impl gait_env::MusclePredictor for OverflowingPredictor {
+    fn predict(&self, _reduced: &[f32], out: &mut [f32]) {
+        out.fill(f32::INFINITY);
+        out[1] = f32::NAN;
+    }
+}
+
+/// A non-finite prediction never reaches the policy (or the observation normaliser): the values
+/// read 0 and the step ends the episode as non-finite.
+#[test]
+fn non_finite_prediction_ends_the_episode() {
+    let mut config = common::thesis_config();
+    config.obs = ObsLayout::Augmented;
+    let file = config.imitation.clone();
+    let spec = EnvSpec::new(
+        common::model(),
+        common::motion(),
+        &file,
+        config,
+        Some(Arc::new(OverflowingPredictor)),
+    )
+    .unwrap();
+    let mut env = GaitEnv::new(spec, 0);
+    env.reset().unwrap();
+    let o = env.step(&[0.1; 17]).unwrap();
+    assert_eq!(
+        o.status,
+        EpisodeStatus::Terminated(TerminationReason::NonFinite)
+    );
+    assert!(env.observation()[N_REDUCED..].iter().all(|&m| m == 0.0));
+}
+
 #[test]
 fn step_reward_uses_the_imitation_frame_of_the_step() {
     let spec = common::spec_with(|_| {});

@@ -130,3 +130,33 @@ fn mcap_and_mot_round_trip() {
     assert!((motion.frame(0)[tx] - q0[tx]).abs() < 1e-12);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// With `start_at_origin` an episode from a later frame has its pelvis moved to the origin; the
+/// recorded imitation pose is moved the same way, so at the reset both read alike.
+#[test]
+fn recorded_imitation_pelvis_follows_the_episode_origin() {
+    let spec = common::spec_with(|c| {
+        c.episode.random_start = true;
+        c.episode.start_at_origin = true;
+    });
+    let mut env = GaitEnv::new(spec, 3);
+    env.reset().unwrap();
+    while env.frame() == 0 {
+        env.reset().unwrap();
+    }
+    assert!(
+        env.origin()[0] != 0.0,
+        "a later frame has a non-zero origin"
+    );
+    let message = gait_env::record::state_message(&env, 0, None);
+    for c in ["pelvis_tx", "pelvis_ty", "pelvis_tz"] {
+        let (model, imitation) = (
+            message["coordinates"][c].as_f64().unwrap(),
+            message["imitation"][c].as_f64().unwrap(),
+        );
+        assert!(
+            (model - imitation).abs() < 1e-12,
+            "{c}: {model} vs {imitation}"
+        );
+    }
+}

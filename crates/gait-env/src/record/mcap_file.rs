@@ -72,7 +72,7 @@ pub const STATE_SCHEMA: &str = r##"{
     "status": {"type": "string", "description": "reset (first state of an episode), running, terminated:<reason> or truncated"},
     "coordinates": {"$ref": "#/$defs/numbers", "description": "coordinate values (rad, m)"},
     "speeds": {"$ref": "#/$defs/numbers", "description": "coordinate speeds (rad/s, m/s)"},
-    "imitation": {"$ref": "#/$defs/numbers", "description": "imitation coordinate values at this step (rad, m)"},
+    "imitation": {"$ref": "#/$defs/numbers", "description": "imitation coordinate values at this step (rad, m; pelvis_tx and pelvis_tz shifted by the episode's origin like the model's)"},
     "excitations": {"$ref": "#/$defs/numbers", "description": "muscle excitations (clamped controls)"},
     "activations": {"$ref": "#/$defs/numbers", "description": "muscle activations"},
     "actuators": {"type": "object", "additionalProperties": {"type": "object", "properties": {

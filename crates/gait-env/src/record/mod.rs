@@ -164,6 +164,17 @@ fn numbers<'a>(names: impl Iterator<Item = &'a str>, values: impl Iterator<Item 
     )
 }
 
+/// The imitation data's coordinates at `frame`, the pelvis moved by the episode's origin as the
+/// model's was (`start_at_origin`), so both read in the same frame.
+fn imitation_pose(env: &GaitEnv, frame: usize) -> Vec<f64> {
+    let imitation = env.spec().imitation();
+    let mut q = imitation.coordinates(frame).to_vec();
+    let [tx, ty, tz] = imitation.pelvis_target(frame, env.origin());
+    let [ix, iy, iz] = imitation.pelvis_indices();
+    (q[ix], q[iy], q[iz]) = (tx, ty, tz);
+    q
+}
+
 /// The state message of the environment's current state (see [`mcap_file::STATE_SCHEMA`]).
 pub fn state_message(env: &GaitEnv, episode: usize, outcome: Option<&StepOutcome>) -> Value {
     let spec = env.spec();
@@ -208,7 +219,7 @@ pub fn state_message(env: &GaitEnv, episode: usize, outcome: Option<&StepOutcome
         "status": status,
         "coordinates": numbers(coordinate_names(), data.q.iter().copied()),
         "speeds": numbers(coordinate_names(), data.qdot.iter().copied()),
-        "imitation": numbers(coordinate_names(), spec.imitation().coordinates(frame).iter().copied()),
+        "imitation": numbers(coordinate_names(), imitation_pose(env, frame).into_iter()),
         "excitations": numbers(muscle_names(), data.excitations.iter().copied()),
         "activations": numbers(muscle_names(), data.activations.iter().copied()),
         "actuators": actuators,
