@@ -81,7 +81,8 @@ pub fn learning_curves_over_seeds(
             let band = seed_band(&c.runs);
             x_max = band.iter().fold(x_max, |m, b| m.max(b.0 as f64));
             Series {
-                line_label: match c.runs.len() {
+                // Seeds that have trained no iteration yet draw nothing: not counted.
+                line_label: match c.runs.iter().filter(|r| !r.is_empty()).count() {
                     1 => format!("{} (1 seed)", c.label),
                     n => format!("{} ({n} seeds)", c.label),
                 },

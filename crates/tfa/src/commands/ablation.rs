@@ -91,14 +91,7 @@ impl QualityColumns {
             c.step_imbalance = m.step_stats.imbalance();
             c.step_imbalance_beyond_parity = m.step_stats.imbalance_beyond_parity();
         }
-        if let Some(r) = &o.report {
-            let ts: Vec<f64> = r
-                .model_imitation
-                .iter()
-                .map(|x| x.measures.trend.trend_symmetry)
-                .collect();
-            c.trend_symmetry = (!ts.is_empty()).then(|| ts.iter().sum::<f64>() / ts.len() as f64);
-        }
+        c.trend_symmetry = super::experiment::mean_trend_symmetry(o);
         c
     }
 

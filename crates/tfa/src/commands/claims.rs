@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::eval::EvalOutcome;
-use super::experiment::{Point, mean_rmses};
+use super::experiment::{Point, mean_rmses, mean_trend_symmetry};
 use super::learning_curves::{AXES, axes_of};
 use crate::io::write_atomic;
 use gait_analysis::stats::group_in_order;
@@ -58,15 +58,7 @@ const MEASURES: [Measure; 4] = [
     ("RMSE left–right (°, Table 4.6)", false, |o| {
         mean_rmses(o).0
     }),
-    ("TS model–imitation (Table 4.7)", false, |o| {
-        let rows = &o.report.as_ref()?.model_imitation;
-        (!rows.is_empty()).then(|| {
-            rows.iter()
-                .map(|r| r.measures.trend.trend_symmetry)
-                .sum::<f64>()
-                / rows.len() as f64
-        })
-    }),
+    ("TS model–imitation (Table 4.7)", false, mean_trend_symmetry),
 ];
 
 /// Mean and sample sd of `v` (sd `None` for fewer than 2 values).

@@ -881,6 +881,18 @@ pub(super) fn mean_rmses(o: &EvalOutcome) -> (Option<f64>, Option<f64>) {
     }
 }
 
+/// The mean trend symmetry of an evaluation's Table 4.7 rows (model against imitation; `None`
+/// without gait cycles).
+pub(super) fn mean_trend_symmetry(o: &EvalOutcome) -> Option<f64> {
+    let rows = &o.report.as_ref()?.model_imitation;
+    (!rows.is_empty()).then(|| {
+        rows.iter()
+            .map(|r| r.measures.trend.trend_symmetry)
+            .sum::<f64>()
+            / rows.len() as f64
+    })
+}
+
 /// `experiment.md` and `experiment.csv`.
 fn write_tables(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let opt = |v: Option<f64>, digits: usize| {
