@@ -35,9 +35,11 @@ pub struct Imitation {
 
 impl Imitation {
     /// Checks `motion` (read from `file`) for the environment: speeds present, pelvis and tracked
-    /// coordinates present, at least two frames, uniform spacing equal to `control_dt` (s).
+    /// coordinates present, at least two frames, uniform spacing equal to `control_dt` (s). Locked
+    /// coordinates are held at the model's defaults (speed 0), as the simulator holds them, so the
+    /// reference's foot positions and contacts are those of the pose the model can take.
     pub fn new(
-        motion: Motion,
+        mut motion: Motion,
         model: &Model,
         file: &Path,
         control_dt: f64,
@@ -89,6 +91,7 @@ impl Imitation {
         for (k, name) in IMITATION_COORDINATES.iter().enumerate() {
             tracked[k] = index(name)?;
         }
+        motion.hold_locked_coordinates(model);
         Ok(Imitation {
             motion,
             pelvis,

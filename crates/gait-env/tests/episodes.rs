@@ -328,3 +328,22 @@ fn start_noise_perturbs_joints_reproducibly() {
     );
     assert_eq!(a[ty], motion.frame(0)[ty], "the pelvis is not");
 }
+
+/// A reference that moves a locked coordinate (the lumbar joint) is held at the model's pose: the
+/// simulator cannot follow it, so the reference's feet and contacts must not assume it.
+#[test]
+fn imitation_holds_locked_coordinates_at_the_model_defaults() {
+    let model = common::model();
+    let lumbar = model.coordinate_index("lumbar_extension").unwrap();
+    assert!(model.coordinates[lumbar].locked);
+    let mut motion = common::motion();
+    let n = motion.n_coordinates();
+    for f in 0..motion.n_frames() {
+        motion.values[f * n + lumbar] = 0.3;
+    }
+    let imitation =
+        gait_env::imitation::Imitation::new(motion, &model, std::path::Path::new("x.csv"), 0.01)
+            .unwrap();
+    let default = model.coordinates[lumbar].default_value;
+    assert!((0..imitation.n_frames()).all(|f| imitation.coordinates(f)[lumbar] == default));
+}
