@@ -193,8 +193,13 @@ pub fn overall(muscles: &[MuscleMae]) -> (f64, f64, f64, Option<f64>) {
     )
 }
 
-/// The test-MAE table (like thesis Table 4.4) as markdown and CSV, with the mean baseline.
-pub fn test_tables(model: &[MuscleMae], baseline: &[MuscleMae]) -> (String, String) {
+/// The test-MAE table (like thesis Table 4.4) as markdown and CSV, with the mean baseline (its row
+/// labelled `baseline_label`).
+pub fn test_tables(
+    model: &[MuscleMae],
+    baseline: &[MuscleMae],
+    baseline_label: &str,
+) -> (String, String) {
     let opt = |v: Option<f64>| v.map_or("–".to_owned(), |v| format!("{v:.4}"));
     let mut md = String::from(
         "| muscle | force / F₀ | length / l₀ | velocity / (v_max·l₀) | velocity (m/s) |\n|---|---:|---:|---:|---:|\n",
@@ -222,6 +227,6 @@ pub fn test_tables(model: &[MuscleMae], baseline: &[MuscleMae]) -> (String, Stri
     let (f, l, v, vs) = overall(model);
     row("overall", f, l, v, vs);
     let (f, l, v, vs) = overall(baseline);
-    row("baseline (training mean)", f, l, v, vs);
+    row(baseline_label, f, l, v, vs);
     (md, csv)
 }

@@ -84,6 +84,47 @@ fn train_in_the_same_out_with_other_data_is_refused_and_a_flipped_byte_is_found(
             path.display()
         );
     }
+    // `test`: the saved predictor on another dataset (every row a test row), and a dataset whose
+    // columns are not the predictor's refused in one line naming the column.
+    let tested = dir.join("test");
+    let run_test = |data: &Path| {
+        tfa(&[
+            "predict-muscles",
+            "test",
+            "--predictor",
+            out.join("predictor.bin").to_str().unwrap(),
+            "--data",
+            data.to_str().unwrap(),
+            "--out",
+            tested.to_str().unwrap(),
+        ])
+    };
+    let o = run_test(&b);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(tested.join("test_mae.md")).unwrap();
+    assert!(
+        md.contains("| overall |") && md.contains("| baseline (mean of these rows) |"),
+        "{md}"
+    );
+    assert!(
+        std::fs::read_to_string(tested.join("config.toml"))
+            .unwrap()
+            .contains("rows = 200")
+    );
+    let mut renamed = dataset(50, 0.5);
+    renamed.header.input_names[1] = "c".into();
+    let c = dir.join("c.bin");
+    renamed.save(&c).unwrap();
+    let o = run_test(&c);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(
+        err.contains("c.bin: input column 2 is \"c\"")
+            && err.contains("has \"b\" there")
+            && err.trim().lines().count() == 1,
+        "{err}"
+    );
+
     // One flipped byte in the rows (the last value's sign) is found before any work.
     let mut bytes = std::fs::read(&a).unwrap();
     *bytes.last_mut().unwrap() ^= 0x80;

@@ -16,8 +16,10 @@ use std::time::Instant;
 use anyhow::Context;
 use muscle_predictor::collect::{CollectMeta, collect, collection_env_config};
 use muscle_predictor::cv::{check_data, cross_validate, ranked_tables, read_results, result_path};
-use muscle_predictor::train::{overall, per_muscle, test_tables, train_final};
-use muscle_predictor::{Arch, Dataset, PredictorConfig};
+use muscle_predictor::train::{
+    mean_baseline_mae, overall, per_muscle, served_column_mae, test_tables, train_final,
+};
+use muscle_predictor::{Arch, Dataset, Predictor, PredictorConfig};
 
 /// Flags of `tfa predict-muscles`.
 #[derive(clap::Args)]
@@ -34,6 +36,23 @@ enum PredictCommand {
     Cv(CvArgs),
     /// Train the chosen architecture, report test MAEs and save the predictor file.
     Train(TrainArgs),
+    /// Test MAEs of a saved predictor on another dataset (e.g. a fresh `collect` with a new seed:
+    /// episodes the predictor never saw).
+    Test(TestArgs),
+}
+
+/// Flags of `test`.
+#[derive(clap::Args)]
+struct TestArgs {
+    /// Predictor file (`train`'s predictor.bin).
+    #[arg(long, default_value = "models/predictor/tfa_amputee_3x512_tanh.bin")]
+    predictor: PathBuf,
+    /// Dataset file from `collect`; every row is a test row.
+    #[arg(long)]
+    data: PathBuf,
+    /// Output folder (test_mae.md/.csv, config.toml).
+    #[arg(long, default_value = "runs/predictor-test")]
+    out: PathBuf,
 }
 
 /// Flags shared by the subcommands.
@@ -124,6 +143,7 @@ pub fn run(args: PredictMusclesArgs) -> anyhow::Result<()> {
         PredictCommand::Collect(a) => run_collect(a),
         PredictCommand::Cv(a) => run_cv(a),
         PredictCommand::Train(a) => run_train(a),
+        PredictCommand::Test(a) => run_test(a),
     }
 }
 
@@ -388,7 +408,7 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     let names = &data.header.output_names;
     let model = per_muscle(names, &report.test_mae, scales.as_deref())?;
     let baseline = per_muscle(names, &report.baseline_mae, scales.as_deref())?;
-    let (md, csv) = test_tables(&model, &baseline);
+    let (md, csv) = test_tables(&model, &baseline, "baseline (training mean)");
     let served = per_muscle(names, &report.served_test_mae, scales.as_deref())?;
     let (sf, sl, sv, _) = overall(&served);
     write(
@@ -436,5 +456,87 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
         "served predictor (bfloat16 weights, as --obs augmented uses it): test MAE force {sf:.4}, length {sl:.4}, velocity {sv:.4} normalised"
     );
     println!("predictor: {}", predictor_path.display());
+    Ok(())
+}
+
+/// `predict-muscles test`: the served predictor's MAE on every row of `--data`, beside predicting
+/// those rows' own mean (a baseline that has seen the test data, so stricter than `train`'s).
+fn run_test(args: TestArgs) -> anyhow::Result<()> {
+    let predictor = Predictor::load(&args.predictor)?;
+    let data = Dataset::load(&args.data)?;
+    for (what, theirs, ours) in [
+        ("input", predictor.input_names(), &data.header.input_names),
+        (
+            "output",
+            predictor.output_names(),
+            &data.header.output_names,
+        ),
+    ] {
+        if let Some(i) = (0..theirs.len().max(ours.len())).find(|&i| theirs.get(i) != ours.get(i)) {
+            anyhow::bail!(
+                "{}: {what} column {} is {:?}, but {} has {:?} there (expected the predictor's {} {what}s)",
+                args.data.display(),
+                i + 1,
+                ours.get(i).map_or("nothing", String::as_str),
+                args.predictor.display(),
+                theirs.get(i).map_or("nothing", String::as_str),
+                theirs.len()
+            );
+        }
+    }
+    anyhow::ensure!(
+        !data.is_empty(),
+        "{}: no rows (expected a dataset from `collect`)",
+        args.data.display()
+    );
+    crate::io::refuse_run_folder(&args.out, "--out")?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let rows: Vec<usize> = (0..data.len()).collect();
+    let scales = if data.header.meta.is_empty() {
+        None
+    } else {
+        Some(CollectMeta::parse(&data.header.meta, &args.data)?.velocity_scale_m_per_s)
+    };
+    let names = &data.header.output_names;
+    let model = per_muscle(
+        names,
+        &served_column_mae(&predictor, &data, &rows),
+        scales.as_deref(),
+    )?;
+    let baseline = per_muscle(
+        names,
+        &mean_baseline_mae(&data, &rows, &rows),
+        scales.as_deref(),
+    )?;
+    let (md, csv) = test_tables(&model, &baseline, "baseline (mean of these rows)");
+    write(
+        &args.out.join("config.toml"),
+        &format!(
+            "# tfa predict-muscles test\npredictor = {:?}\ndata = {:?}\n{FINGERPRINT_LINE}{}\nrows = {}\n",
+            args.predictor.display().to_string(),
+            args.data.display().to_string(),
+            data.fingerprint(),
+            data.len()
+        ),
+    )?;
+    write(
+        &args.out.join("test_mae.md"),
+        &format!(
+            "Served predictor {} (bfloat16 weights, what `--obs augmented` uses) on all {} rows of {}.\n\n{md}",
+            args.predictor.display(),
+            data.len(),
+            args.data.display()
+        ),
+    )?;
+    write(&args.out.join("test_mae.csv"), &csv)?;
+    let (f, l, v, vs) = overall(&model);
+    println!("{md}");
+    println!(
+        "test MAE on {} rows: force {f:.4}, length {l:.4}, velocity {v:.4} normalised{}",
+        data.len(),
+        vs.map_or(String::new(), |vs| format!(" = {vs:.4} m/s"))
+    );
+    println!("tables: {}", args.out.join("test_mae.md").display());
     Ok(())
 }
