@@ -176,6 +176,13 @@ impl PredictorConfig {
                 return Err(bad(format!("{name} = 0 (expected ≥ 1)")));
             }
         }
+        if self.fit.batch_size < 2 {
+            // A one-row batch has no mini-batch statistics: `fit` skips it, so nothing would train.
+            return Err(bad(format!(
+                "fit.batch_size = {} (expected ≥ 2)",
+                self.fit.batch_size
+            )));
+        }
         if self.cv.folds < 2 {
             return Err(bad(format!("cv.folds = {} (expected ≥ 2)", self.cv.folds)));
         }

@@ -52,6 +52,9 @@ pub struct CvSettings {
     pub max_epochs: usize,
     /// Base seed.
     pub seed: u64,
+    /// Share of the rows held out for test (`None` in results written before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub test_fraction: Option<f64>,
     /// Fit settings as TOML.
     pub fit: String,
 }
@@ -157,6 +160,7 @@ pub fn cross_validate(
         folds: k,
         max_epochs,
         seed: config.seed,
+        test_fraction: Some(config.split.test_fraction),
         fit: toml::to_string(&config.fit).unwrap_or_default(),
     };
     let dir = out.join("results");
@@ -169,7 +173,12 @@ pub fn cross_validate(
         if path.exists() {
             let r = read_result(&path)?;
             check_data(&r, &path, &settings.data_fingerprint)?;
-            if r.settings != settings {
+            // A result from before the test share was recorded compares on the rest.
+            let stored = CvSettings {
+                test_fraction: r.settings.test_fraction.or(settings.test_fraction),
+                ..r.settings.clone()
+            };
+            if stored != settings {
                 return Err(PredictorError::file(
                     &path,
                     "was made with other data or settings (rows, CV rows, folds, epochs, seed, fit); use another --out",

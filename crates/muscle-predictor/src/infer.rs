@@ -13,7 +13,7 @@
 //!   formula) into the dense layer before it: `W' = diag(k)·W`, `b' = k·(b − μ) + β`, `k = γ/√(σ² + ε)`;
 //! - dropout is the identity in eval mode.
 //!
-//! Folding is done in f64; the hidden → hidden weights are then rounded to bfloat16 (see
+//! Folding is done in f64; every layer's weights are then rounded to bfloat16 (see
 //! [`FoldedMlp`]), so results agree with `Mlp::infer` to that rounding (tested), not bit for bit. The
 //! matrix–vector products run 16-wide on AVX-512F, 8-wide on AVX2 + FMA + F16C (detected at run time)
 //! or portably; all three multiply by the same weights, so they differ only in the last bits of the

@@ -134,3 +134,60 @@ fn train_in_the_same_out_with_other_data_is_refused_and_a_flipped_byte_is_found(
     assert!(stderr(&o).contains("content checksum"), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `train --arch best` refuses a CV made with another seed: that seed's test rows differ, and the
+/// CV has seen most of this run's.
+#[test]
+fn train_refuses_a_cv_of_another_seed() {
+    let dir = std::env::temp_dir().join(format!("tfa-pm-cv-seed-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = dir.join("d.bin");
+    dataset(2500, 0.0).save(&data).unwrap();
+    let cv = dir.join("cv");
+    let o = tfa(&[
+        "predict-muscles",
+        "cv",
+        "--data",
+        data.to_str().unwrap(),
+        "--quick",
+        "--folds",
+        "2",
+        "--max-epochs",
+        "1",
+        "--threads",
+        "1",
+        "--out",
+        cv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let train = |seed: &str| {
+        tfa(&[
+            "predict-muscles",
+            "train",
+            "--data",
+            data.to_str().unwrap(),
+            "--cv-dir",
+            cv.to_str().unwrap(),
+            "--max-epochs",
+            "1",
+            "--threads",
+            "1",
+            "--seed",
+            seed,
+            "--out",
+            dir.join(format!("final-{seed}")).to_str().unwrap(),
+        ])
+    };
+    let o = train("5");
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(
+        err.contains("cross-validated with seed 1 and test share 0.1, but this run has seed 5")
+            && err.trim().lines().count() == 1,
+        "{err}"
+    );
+    let o = train("1");
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

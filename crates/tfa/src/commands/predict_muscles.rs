@@ -344,12 +344,27 @@ fn run_train(args: TrainArgs) -> anyhow::Result<()> {
             .with_context(|| format!("--arch best reads {}", args.cv_dir.display()))?;
         // The ranking is only meaningful for the data it was made from.
         for r in &results {
-            check_data(
-                r,
-                &result_path(&args.cv_dir, &r.architecture()?),
-                &fingerprint,
-            )
-            .with_context(|| format!("--arch best reads {}", args.cv_dir.display()))?;
+            let path = result_path(&args.cv_dir, &r.architecture()?);
+            check_data(r, &path, &fingerprint)
+                .with_context(|| format!("--arch best reads {}", args.cv_dir.display()))?;
+            // Another seed or test share draws another test set, which the CV has partly seen.
+            let s = &r.settings;
+            if s.seed != config.seed
+                || s.test_fraction
+                    .is_some_and(|f| f != config.split.test_fraction)
+            {
+                anyhow::bail!(
+                    "{}: cross-validated with seed {} and test share {}, but this run has seed {} and \
+                     test share {} (its test rows would have been seen by the CV); use the CV's \
+                     seed and split, or rerun cv",
+                    path.display(),
+                    s.seed,
+                    s.test_fraction
+                        .map_or("unrecorded".to_string(), |f| f.to_string()),
+                    config.seed,
+                    config.split.test_fraction
+                );
+            }
         }
         results[0].architecture()?
     } else {
