@@ -5,7 +5,9 @@
 //!
 //! The RNG state is `(seed, iteration)` (see [`crate::Trainer`]): every random stream is derived
 //! from them, so no generator state needs saving. Resuming from a checkpoint therefore continues
-//! bit-identically to an uninterrupted run, provided the environment can snapshot itself. If it
+//! bit-identically to an uninterrupted run on a CPU with the same vector instructions
+//! (matrixmultiply picks its AVX/FMA kernels at run time, and they sum in different orders),
+//! provided the environment can snapshot itself. If it
 //! cannot ([`VecEnvironment::snapshot`] returns `None`), resume resets the environments with a
 //! seed derived from `(seed, iteration)` and starts fresh episodes (documented deviation).
 

@@ -53,6 +53,45 @@ impl OptimizerConfig {
         }
     }
 
+    /// What is wrong with the settings other than the learning rate, if anything: a clip norm
+    /// ≤ 0 (0 zeroes every step, a negative one climbs the loss), β outside [0, 1) (β1 = 1 divides
+    /// by a zero bias correction), ε ≤ 0, momentum outside [0, 1).
+    fn problem(&self) -> Option<String> {
+        let clip = match *self {
+            OptimizerConfig::Adam {
+                beta1,
+                beta2,
+                eps,
+                max_grad_norm,
+                ..
+            } => {
+                for (name, b) in [("beta1", beta1), ("beta2", beta2)] {
+                    if !(0.0..1.0).contains(&b) {
+                        return Some(format!("{name} {b} not in [0, 1)"));
+                    }
+                }
+                if eps.is_nan() || eps <= 0.0 {
+                    return Some(format!("eps {eps} must be > 0"));
+                }
+                max_grad_norm
+            }
+            OptimizerConfig::Sgd {
+                momentum,
+                max_grad_norm,
+                ..
+            } => {
+                if !(0.0..1.0).contains(&momentum) {
+                    return Some(format!("momentum {momentum} not in [0, 1)"));
+                }
+                max_grad_norm
+            }
+        };
+        match clip {
+            Some(c) if c.is_nan() || c <= 0.0 => Some(format!("max_grad_norm {c} must be > 0")),
+            _ => None,
+        }
+    }
+
     /// The same optimiser with learning rate `lr`.
     pub fn with_lr(mut self, new_lr: f64) -> OptimizerConfig {
         match &mut self {
@@ -230,6 +269,9 @@ impl PpoConfig {
             if o.lr().is_nan() || o.lr() <= 0.0 {
                 return err(field, format!("lr {} must be > 0", o.lr()));
             }
+            if let Some(message) = o.problem() {
+                return err(field, message);
+            }
         }
         Ok(())
     }
@@ -282,5 +324,45 @@ mod tests {
             bad.validate().unwrap_err().to_string(),
             "config field 'categories': 22 not in 2..=21"
         );
+    }
+
+    /// Optimiser settings that would silently train wrongly are refused, naming the optimiser.
+    #[test]
+    fn optimiser_settings_that_break_training_are_refused() {
+        let c = PpoConfig::thesis();
+        let with = |policy: OptimizerConfig| PpoConfig {
+            policy_optimizer: policy,
+            ..c.clone()
+        };
+        let adam = |beta1, eps, max_grad_norm| OptimizerConfig::Adam {
+            lr: 1e-3,
+            beta1,
+            beta2: 0.999,
+            eps,
+            max_grad_norm,
+        };
+        for (optimizer, message) in [
+            (adam(1.0, 1e-5, None), "beta1 1 not in [0, 1)"),
+            (adam(0.9, 0.0, None), "eps 0 must be > 0"),
+            (
+                adam(0.9, 1e-5, Some(-0.5)),
+                "max_grad_norm -0.5 must be > 0",
+            ),
+            (adam(0.9, 1e-5, Some(0.0)), "max_grad_norm 0 must be > 0"),
+            (
+                OptimizerConfig::Sgd {
+                    lr: 0.1,
+                    momentum: -0.1,
+                    max_grad_norm: None,
+                },
+                "momentum -0.1 not in [0, 1)",
+            ),
+        ] {
+            assert_eq!(
+                with(optimizer).validate().unwrap_err().to_string(),
+                format!("config field 'policy_optimizer': {message}")
+            );
+        }
+        with(adam(0.0, 1e-8, Some(0.5))).validate().unwrap();
     }
 }

@@ -54,6 +54,10 @@ impl InferencePolicy {
     /// network output width against the action space and policy kind, normaliser length).
     pub fn load(path: &Path, action_space: ActionSpace) -> Result<Self, PpoError> {
         let (a, config) = open_checkpoint(path)?;
+        // A hand-edited record (e.g. categories = 1) would divide by zero when acting.
+        config
+            .validate()
+            .map_err(|e| a.error(format!("record 'ppo.config': {e}")))?;
         let progress = a.u64s("ppo.progress", Some(2))?;
         let net = Mlp::load_from(&a, "policy")?;
         let dim = action_space.dim();

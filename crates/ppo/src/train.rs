@@ -3,10 +3,14 @@
 //! and builds everything, [`Trainer::iteration`] reads top to bottom — rollout, GAE, update
 //! epochs, log — and [`train`] loops it.
 //!
-//! Differences from CleanRL `ppo.py`, all from the thesis: separate policy and value networks
-//! with separate optimisers (so the value loss has no coefficient and is not clipped), a
-//! categorical policy per actuator, running observation normalisation, and the value
-//! bootstrapped on truncation (`r_t += γ·V(final_obs)`) but not on termination.
+//! Differences from CleanRL `ppo.py`: from the thesis, separate policy and value networks with
+//! separate optimisers (so the value loss has no coefficient and is not clipped, and each
+//! network's gradient is clipped to its own norm), a categorical policy per actuator, and running
+//! observation normalisation (one normaliser shared by the environments; the truncated final
+//! observations it bootstraps from are normalised but not folded into it); the value
+//! bootstrapped on truncation (`r_t += γ·V(final_obs)`) but not on termination; no learning-rate
+//! annealing (CleanRL anneals by default). `norm_adv`, Adam's ε and `max_grad_norm` are CleanRL's
+//! defaults, not the thesis's (it does not state them).
 //!
 //! Randomness: every stream is `StdRng::seed_from_u64(derive(seed, &[stream, iteration]))`, so
 //! the RNG state of a run is `(seed, iteration)` and a checkpoint restores it exactly.
@@ -354,7 +358,7 @@ pub struct Trainer {
     value_cache: ForwardCache,
 }
 
-/// Sample variance helper: `(mean, population std)`.
+/// `(mean, population std)` of `x` (the logged spread of episode returns), `None` when empty.
 fn mean_std(x: &[f64]) -> Option<(f64, f64)> {
     if x.is_empty() {
         return None;
