@@ -210,19 +210,24 @@ fn start_at_origin_shifts_pelvis_and_goal_together() {
     assert!((target[0] - (m.frame(f + 1)[tx] - m.frame(f)[tx])).abs() < 1e-12);
 }
 
-#[test]
-fn augmented_observation_appends_the_prediction() {
+/// The thesis spec with the augmented observation of `predictor`.
+fn augmented_spec(predictor: Arc<dyn gait_env::MusclePredictor>) -> Arc<EnvSpec> {
     let mut config = common::thesis_config();
     config.obs = ObsLayout::Augmented;
     let file = config.imitation.clone();
-    let spec = EnvSpec::new(
+    EnvSpec::new(
         common::model(),
         common::motion(),
         &file,
         config,
-        Some(Arc::new(common::FixedPredictor)),
+        Some(predictor),
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn augmented_observation_appends_the_prediction() {
+    let spec = augmented_spec(Arc::new(common::FixedPredictor));
     let reduced = common::spec_with(|c| c.obs = ObsLayout::Reduced);
     let mut a = GaitEnv::new(spec, 0);
     let mut r = GaitEnv::new(reduced, 0);
@@ -247,17 +252,7 @@ impl gait_env::MusclePredictor for OverflowingPredictor {
 /// read 0 and the step ends the episode as non-finite.
 #[test]
 fn non_finite_prediction_ends_the_episode() {
-    let mut config = common::thesis_config();
-    config.obs = ObsLayout::Augmented;
-    let file = config.imitation.clone();
-    let spec = EnvSpec::new(
-        common::model(),
-        common::motion(),
-        &file,
-        config,
-        Some(Arc::new(OverflowingPredictor)),
-    )
-    .unwrap();
+    let spec = augmented_spec(Arc::new(OverflowingPredictor));
     let mut env = GaitEnv::new(spec, 0);
     env.reset().unwrap();
     let o = env.step(&[0.1; 17]).unwrap();
