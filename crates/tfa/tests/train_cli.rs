@@ -371,3 +371,45 @@ fn walking_configuration_trains_its_stages_in_one_command() {
     assert!(!run.join("never").exists());
     let _ = std::fs::remove_dir_all(&run);
 }
+
+/// A resume that changes the configuration is refused before anything is written (the stored
+/// `config.toml` stays the run's), as is one that cuts the iterations below the checkpoint's; a
+/// fresh run is refused over an earlier run's fine-tuning stage.
+#[test]
+fn resume_keeps_the_run_configuration_and_stale_stages_are_refused() {
+    let run = scratch("resume-config");
+    let r = run.to_str().expect("utf-8");
+    train(&["--iterations", "2", "--out", r]);
+    let stored = std::fs::read(run.join("config.toml")).expect("config.toml");
+    let refused = |args: &[&str], expected: &str| {
+        let out = train_output(args);
+        let err = String::from_utf8_lossy(&out.stderr).trim_end().to_string();
+        assert!(!out.status.success() && err.contains(expected), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert_eq!(
+            std::fs::read(run.join("config.toml")).expect("config.toml"),
+            stored,
+            "a refused resume wrote config.toml"
+        );
+    };
+    refused(
+        &["--resume", r, "--lr", "3e-4", "--seed", "9"],
+        "--seed, --lr differ from the run being resumed",
+    );
+    refused(
+        &["--resume", r, "--iterations", "1"],
+        "has trained 2 iterations already",
+    );
+    train(&["--resume", r, "--iterations", "3"]);
+
+    let fresh = scratch("stale-stage");
+    std::fs::create_dir_all(fresh.join("fine-tune")).expect("scratch");
+    let out = train_output(&["--iterations", "1", "--out", fresh.to_str().expect("utf-8")]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("holds the fine-tuning stage of an earlier run"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&run).expect("cleanup");
+    std::fs::remove_dir_all(&fresh).expect("cleanup");
+}

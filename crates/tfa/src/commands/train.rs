@@ -439,15 +439,57 @@ fn resolve(args: &TrainArgs) -> anyhow::Result<(TrainConfig, PathBuf, bool)> {
         }
         config.fine_tune = FineTune::chain(stages);
     }
+    let source = match (&args.config, resume) {
+        (_, true) => dir.join(CONFIG_FILE).display().to_string(),
+        (Some(path), false) => path.display().to_string(),
+        (None, false) => "the training flags".to_string(),
+    };
     config
         .ppo
         .validate()
-        .context("invalid training configuration")?;
-    if resume && (config.env != stored.env || config.obs != stored.obs) {
-        bail!(
-            "{}: --env/--obs differ from the run being resumed",
-            dir.join(CONFIG_FILE).display()
-        );
+        .with_context(|| format!("{source}: invalid training configuration"))?;
+    if resume {
+        // Checked before anything is written: a refused resume must leave the run as it was.
+        let (s, c) = (&stored.ppo, &config.ppo);
+        let changed: Vec<&str> = [
+            ("--env", config.env != stored.env),
+            ("--obs", config.obs != stored.obs),
+            ("--predictor", config.predictor != stored.predictor),
+            ("--policy", c.policy != s.policy),
+            ("--categories", c.categories != s.categories),
+            ("--hidden", c.hidden_width != s.hidden_width),
+            ("--layers", c.hidden_layers != s.hidden_layers),
+            ("--workers", c.num_envs != s.num_envs),
+            ("--steps", c.num_steps != s.num_steps),
+            ("--minibatch", c.minibatch_size != s.minibatch_size),
+            ("--seed", c.seed != s.seed),
+            ("--lr", c.policy_optimizer != s.policy_optimizer),
+        ]
+        .into_iter()
+        .filter_map(|(flag, differs)| differs.then_some(flag))
+        .collect();
+        if !changed.is_empty() {
+            bail!(
+                "{source}: {} {} from the run being resumed (a resumed run keeps its configuration; only --iterations, --fine-tune-iterations and --checkpoint-every may change)",
+                changed.join(", "),
+                if changed.len() == 1 {
+                    "differs"
+                } else {
+                    "differ"
+                }
+            );
+        }
+        let checkpoint = dir.join(CHECKPOINT_FILE);
+        if checkpoint.is_file() {
+            let (done, _) = ppo::inference::checkpoint_progress(&checkpoint)?;
+            if (c.iterations as u64) < done {
+                bail!(
+                    "--iterations {}: {} has trained {done} iterations already (expected at least {done})",
+                    c.iterations,
+                    checkpoint.display()
+                );
+            }
+        }
     }
     if resume {
         resume_environment(
@@ -751,6 +793,17 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         resume = false;
     } else if !resume {
         refuse_existing_run(&dir)?;
+    }
+    if !resume {
+        // A fresh first stage under the fine-tuning stage of an earlier run would be "resumed"
+        // by that stage's finished (or part-trained) learner of the old run.
+        let stale = dir.join(FINE_TUNE_DIR);
+        if stale.exists() {
+            bail!(
+                "{}: holds the fine-tuning stage of an earlier run, which a new first stage would not have started; remove it (or choose another --out) to train afresh",
+                stale.display()
+            );
+        }
     }
     if !resume {
         record_checksums(&mut config)?;
@@ -1075,7 +1128,10 @@ mod tests {
             })
             .unwrap_err()
         );
-        assert!(err.contains("--env/--obs differ"), "{err}");
+        assert!(
+            err.contains("--env differs from the run being resumed"),
+            "{err}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
