@@ -388,3 +388,38 @@ fn bad_input_is_a_one_line_error() {
         "{err}"
     );
 }
+
+/// An evaluation replaces its folder whole: a file of an earlier evaluation that this one does not
+/// write is gone, no staging folder is left, and a folder of other files is refused untouched.
+#[test]
+fn evaluation_replaces_its_folder_and_refuses_a_foreign_one() {
+    let out = scratch().join("replaced");
+    eval(&out, &[]);
+    let stale = out.join("symmetry_left_right.md");
+    std::fs::write(&stale, "an earlier evaluation's table").unwrap();
+    eval(&out, &[]);
+    assert!(out.join("summary.md").is_file() && !stale.exists());
+    let leftovers: Vec<String> = std::fs::read_dir(scratch())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".replaced."))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+
+    let foreign = scratch().join("foreign");
+    std::fs::create_dir_all(&foreign).unwrap();
+    std::fs::write(foreign.join("notes.txt"), "mine").unwrap();
+    let run = trained_run().to_str().unwrap().to_string();
+    let err = one_line_error(&[
+        "eval",
+        "--run",
+        &run,
+        "--episodes",
+        "1",
+        "--out",
+        foreign.to_str().unwrap(),
+    ]);
+    assert!(err.contains("holds files but no evaluation"), "{err}");
+    assert_eq!(read(&foreign.join("notes.txt")), "mine");
+}

@@ -348,8 +348,17 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalOutcome> {
         args.as_trained,
     )?;
     let template = CheckpointPolicy::load(&run.checkpoint, &spec, args.deterministic, args.seed)?;
-    let out_dir = args.out.clone().unwrap_or_else(|| run.dir.join("eval"));
-    crate::io::refuse_run_folder(&out_dir, "--out")?;
+    let final_dir = args.out.clone().unwrap_or_else(|| run.dir.join("eval"));
+    crate::io::refuse_run_folder(&final_dir, "--out")?;
+    refuse_foreign_folder(&final_dir)?;
+    // Everything is written into a staging folder that replaces the output folder at the end, so
+    // an evaluation that fails or is stopped part-way leaves the previous one whole, and no file of
+    // an earlier evaluation (e.g. tables of cycles this one does not have) stays beside this one.
+    let out_dir = staging_dir(&final_dir);
+    if out_dir.exists() {
+        std::fs::remove_dir_all(&out_dir)
+            .with_context(|| format!("removing the leftover {}", out_dir.display()))?;
+    }
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
 
     let plan = RecordPlan::new(spec.plan())?;
@@ -501,8 +510,70 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalOutcome> {
         env: spec.config(),
     };
     let text = toml::to_string(&resolved).context("serialising the evaluation configuration")?;
-    write_atomic(&out_dir.join("config.toml"), &text)?;
+    write_atomic(&out_dir.join(EVAL_CONFIG), &text)?;
+    replace_folder(&out_dir, &final_dir)?;
+    let moved = |p: &PathBuf| match p.strip_prefix(&out_dir) {
+        Ok(rest) => final_dir.join(rest),
+        Err(_) => p.clone(),
+    };
+    let mut outcome = outcome;
+    outcome.out_dir = final_dir.clone();
+    if let Some(r) = outcome.report.as_mut() {
+        r.files = r.files.iter().map(moved).collect();
+    }
     Ok(outcome)
+}
+
+/// The evaluation's own record in its folder (what marks a folder as an evaluation's).
+const EVAL_CONFIG: &str = "config.toml";
+
+/// The staging folder of an evaluation into `dir`: a hidden sibling.
+fn staging_dir(dir: &Path) -> PathBuf {
+    let name = dir
+        .file_name()
+        .map_or("eval".into(), |n| n.to_string_lossy().into_owned());
+    dir.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Refuses an output folder that holds files but no evaluation (they would be replaced).
+fn refuse_foreign_folder(dir: &Path) -> anyhow::Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    if entries.count() == 0 {
+        return Ok(());
+    }
+    let is_eval = std::fs::read_to_string(dir.join(EVAL_CONFIG))
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .is_some_and(|t| t.get("eval").is_some_and(toml::Value::is_table));
+    if is_eval {
+        return Ok(());
+    }
+    anyhow::bail!(
+        "--out {}: holds files but no evaluation ({EVAL_CONFIG} with an [eval] table); choose an empty or new folder",
+        dir.display()
+    )
+}
+
+/// Puts the finished `staging` folder in the place of `dir` (the previous evaluation removed).
+fn replace_folder(staging: &Path, dir: &Path) -> anyhow::Result<()> {
+    let old = dir.with_file_name(format!(
+        ".{}.old-{}",
+        dir.file_name()
+            .map_or("eval".into(), |n| n.to_string_lossy().into_owned()),
+        std::process::id()
+    ));
+    if dir.exists() {
+        std::fs::rename(dir, &old)
+            .with_context(|| format!("moving the previous {} aside", dir.display()))?;
+    }
+    std::fs::rename(staging, dir)
+        .with_context(|| format!("moving {} to {}", staging.display(), dir.display()))?;
+    if old.exists() {
+        std::fs::remove_dir_all(&old).with_context(|| format!("removing {}", old.display()))?;
+    }
+    Ok(())
 }
 
 /// One episode under a copy of `template` seeded with `seed`, recorded for the analysis.
