@@ -369,6 +369,23 @@ fn walking_configuration_trains_its_stages_in_one_command() {
         "{stderr}"
     );
     assert!(!run.join("never").exists());
+    // Evaluating the run folder itself evaluates the first stage: a note names the last one.
+    let output = Command::new(env!("CARGO_BIN_EXE_tfa"))
+        .current_dir(repo())
+        .args(["eval", "--run", r, "--episodes", "1", "--out"])
+        .arg(run.join("eval-first"))
+        .output()
+        .expect("tfa runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        output.status.success()
+            && stderr.contains("has fine-tuning stages; this evaluates its first stage")
+            && stderr.contains(&format!(
+                "--run {}",
+                run.join("fine-tune/fine-tune").display()
+            )),
+        "{stderr}"
+    );
     let _ = std::fs::remove_dir_all(&run);
 }
 

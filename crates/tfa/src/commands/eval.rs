@@ -339,6 +339,15 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalOutcome> {
         bail!("--cycles 0: expected at least one cycle per foot");
     }
     let run = TrainedRun::locate(&args.run)?;
+    let last_stage = super::train::final_stage_dir(&run.config, &run.dir);
+    if last_stage != run.dir && last_stage.join(ppo::run::CHECKPOINT_FILE).is_file() {
+        // `tfa eval --run runs/walk` is the first stage's policy, not the walking one.
+        eprintln!(
+            "tfa: note: {} has fine-tuning stages; this evaluates its first stage (the last stage's policy: --run {})",
+            run.dir.display(),
+            last_stage.display()
+        );
+    }
     let predictor = load_predictor(&run, args.predictor.as_deref())?;
     let spec = run_env_spec(
         &run,
