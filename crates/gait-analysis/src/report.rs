@@ -8,6 +8,7 @@ use crate::cycles::{
     summarise, summarise_prosthesis,
 };
 use crate::error::{AnalysisError, Result};
+use crate::events::KinematicEvents;
 use crate::figures::{
     RunCycles, StickFigureOptions, plot_gait_cycles, plot_muscle_forces_by_phase,
     plot_prosthesis_torques, plot_run_overlay, plot_stick_figure, plot_torque_angle_loops,
@@ -25,8 +26,14 @@ use crate::tables::{
 pub struct ReportConfig {
     /// Complete gait cycles per foot. Default 50 (thesis).
     pub cycles_per_side: usize,
-    /// Event detection for the model's records. Default: GRF thresholds.
+    /// Event detection for the model's records (Table 4.6, the figures). Default: GRF thresholds.
     pub detection: EventDetection,
+    /// Event detection for the model's cycles in Table 4.7 (model vs imitation). Default: the
+    /// imitation data's own detector, kinematic events (Zeni et al. 2008), so that the model's and the
+    /// imitation's cycles start at the same kind of event: the imitation has no forces, and a GRF
+    /// heel strike and a kinematic one differ by a few % of the cycle (more for a foot dragged on its
+    /// toes), which would enter Table 4.7 as a phase error.
+    pub model_imitation_detection: EventDetection,
     /// Smoothing of the prosthesis torques for Figs. 4.8–4.9. Default: 0.11 s moving average, SG order 3.
     pub smoothing: TorqueSmoothing,
     /// Stick-figure window (first record). Default: 2.2 s from the start, every 0.2 s.
@@ -38,6 +45,7 @@ impl Default for ReportConfig {
         ReportConfig {
             cycles_per_side: 50,
             detection: EventDetection::default(),
+            model_imitation_detection: EventDetection::Kinematic(KinematicEvents::default()),
             smoothing: TorqueSmoothing::default(),
             stick: StickFigureOptions::default(),
         }
@@ -57,14 +65,17 @@ pub struct RunReport {
     pub left_right: Vec<LeftRightRow>,
     /// Table 4.7 rows (when imitation data is given).
     pub model_imitation: Vec<ModelImitationRow>,
+    /// Complete right and left model cycles Table 4.7 compares
+    /// ([`ReportConfig::model_imitation_detection`]; 0 without imitation data).
+    pub model_imitation_cycles: [usize; 2],
     /// Every file written.
     pub files: Vec<PathBuf>,
 }
 
 /// Cycles and summary of imitation-data records with `detection` (normally
 /// `EventDetection::Kinematic(KinematicEvents::default())`, as imitation data has no forces).
-/// Note: kinematic events (Zeni 2008) and GRF events can differ by a few % of the cycle; for
-/// Table 4.7 the same detector can be used for the model's records to rule that out.
+/// Kinematic events (Zeni 2008) and GRF events can differ by a few % of the cycle; Table 4.7 therefore
+/// detects the model's cycles with the same kind of detector ([`ReportConfig::model_imitation_detection`]).
 pub fn imitation_summary(
     imitation: &[EpisodeRecord],
     detection: &EventDetection,
@@ -119,9 +130,22 @@ pub fn write_run_report(
     let csv = out_dir.join("symmetry_left_right.csv");
     write_left_right_table(&[(label, &left_right)], &md, &csv)?;
     files.extend([md, csv]);
+    let mut model_imitation_cycles = [0; 2];
     let model_imitation = match &imitation {
         Some(imit) => {
-            let rows = model_vs_imitation(&summary, imit)?;
+            let rows = if config.model_imitation_detection == config.detection {
+                model_imitation_cycles = [set.right.len(), set.left.len()];
+                model_vs_imitation(&summary, imit)?
+            } else {
+                let like_imitation = collect_cycles(
+                    records,
+                    &config.model_imitation_detection,
+                    config.cycles_per_side,
+                    CYCLE_POINTS,
+                )?;
+                model_imitation_cycles = [like_imitation.right.len(), like_imitation.left.len()];
+                model_vs_imitation(&summarise(&like_imitation).map_err(table_4_7)?, imit)?
+            };
             let md = out_dir.join("symmetry_model_imitation.md");
             let csv = out_dir.join("symmetry_model_imitation.csv");
             write_model_imitation_table(&[(label, &rows)], &md, &csv)?;
@@ -203,8 +227,21 @@ pub fn write_run_report(
         prosthesis,
         left_right,
         model_imitation,
+        model_imitation_cycles,
         files,
     })
+}
+
+/// Names Table 4.7's own cycle detection in an input error (a model with GRF cycles on both feet can
+/// still have none by the kinematic events).
+fn table_4_7(e: AnalysisError) -> AnalysisError {
+    match e {
+        AnalysisError::Input { field, expected } => AnalysisError::Input {
+            field: format!("Table 4.7 (model cycles by the imitation's event detection): {field}"),
+            expected,
+        },
+        other => other,
+    }
 }
 
 /// Fig. 4.7 and combined Tables 4.6–4.7 over several runs' reports, into `out_dir`:

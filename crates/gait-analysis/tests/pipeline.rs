@@ -268,3 +268,61 @@ fn missing_inputs_are_one_line_errors() {
         "record 0: hip_flexion_r: expected 1001 samples (same as `time`), found 10"
     );
 }
+
+/// Table 4.7 compares the model's cycles found by the imitation's own (kinematic) event detection:
+/// a record whose forces lag its kinematics by 60 ms (≈ 5 % of the stride, as a GRF heel strike can
+/// lag the kinematic one) matches its own kinematics exactly in Table 4.7 by default, while cycles
+/// cut at its GRF heel strikes would read the lag as a phase error of several degrees.
+#[test]
+fn table_4_7_cuts_the_model_like_the_imitation() {
+    let dir = temp_dir("table47");
+    let gait = SyntheticGait {
+        noise: 0.0,
+        toe_scuffs: false,
+        ..SyntheticGait::default()
+    };
+    let mut record = gait.record();
+    let lag = 6; // samples of 10 ms
+    let grf = record.grf.as_mut().unwrap();
+    for series in [&mut grf.right, &mut grf.left] {
+        series.rotate_right(lag);
+    }
+    let imitation = imitation_summary(
+        &[gait.kinematics_only()],
+        &EventDetection::Kinematic(KinematicEvents::default()),
+        50,
+    )
+    .unwrap();
+    let report = |config: &ReportConfig, name: &str| {
+        write_run_report(
+            "lagging forces",
+            std::slice::from_ref(&record),
+            Some(&imitation),
+            gait.body_mass_kg,
+            config,
+            &dir.join(name),
+        )
+        .unwrap()
+    };
+    let default = report(&ReportConfig::default(), "default");
+    assert_eq!(default.model_imitation.len(), 6);
+    assert_eq!(
+        default.model_imitation_cycles,
+        [imitation.right.n_cycles(), imitation.left.n_cycles()]
+    );
+    for row in &default.model_imitation {
+        assert!(row.measures.rmse_deg < 1e-9, "{row:?}");
+    }
+    let by_grf = ReportConfig {
+        model_imitation_detection: ReportConfig::default().detection,
+        ..ReportConfig::default()
+    };
+    let lagged = report(&by_grf, "grf");
+    let worst = lagged
+        .model_imitation
+        .iter()
+        .map(|r| r.measures.rmse_deg)
+        .fold(0.0, f64::max);
+    assert!(worst > 3.0, "worst RMSE {worst}°");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

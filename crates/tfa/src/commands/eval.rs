@@ -26,7 +26,10 @@
 //! Gait cycles: heel strikes from the vertical GRF of each foot (threshold with hysteresis,
 //! [`gait_analysis::ContactThresholds`]); the imitation data has no forces, so its cycles come from
 //! kinematic events (Zeni et al. 2008, [`gait_analysis::KinematicEvents`]) on landmark positions
-//! computed from its coordinates with the model's kinematics.
+//! computed from its coordinates with the model's kinematics. Table 4.7 (model vs imitation) takes
+//! the model's cycles by the same kinematic events ([`gait_analysis::ReportConfig`]'s
+//! `model_imitation_detection`), so that a GRF-vs-kinematic event offset does not enter it as a
+//! phase error; Table 4.6 and the figures keep the GRF cycles.
 //!
 //! Gait quality: the model's steps come from the same GRF events, the reference's from the kinematic
 //! events; foot slip from the per-sphere normal force and material-point slip the simulator reports
@@ -700,6 +703,12 @@ fn summary_markdown(
             s += &left_right_markdown(&[(o.label.as_str(), r.left_right.as_slice())]);
             s += "\n";
             if !r.model_imitation.is_empty() {
+                s += &format!(
+                    "Table 4.7 compares the model's cycles found by the imitation's own event detection \
+                     (kinematic events, so that both start at the same kind of heel strike): {} right and \
+                     {} left.\n\n",
+                    r.model_imitation_cycles[0], r.model_imitation_cycles[1]
+                );
                 s += &model_imitation_markdown(&[(o.label.as_str(), r.model_imitation.as_slice())]);
                 s += "\n";
             }
