@@ -269,15 +269,12 @@ impl EnvConfig {
                 "episode.min_pelvis_height = {h} (expected a finite height in m)"
             )));
         }
-        for (name, v) in [
-            ("episode.start_noise_angle", self.episode.start_noise_angle),
-            ("episode.start_noise_speed", self.episode.start_noise_speed),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(bad(format!(
-                    "{name} = {v} (expected a standard deviation ≥ 0)"
-                )));
-            }
+        if let Some(problem) = start_noise_problem(
+            "episode",
+            self.episode.start_noise_angle,
+            self.episode.start_noise_speed,
+        ) {
+            return Err(bad(problem));
         }
         for (name, v) in [
             ("episode.max_pose_error", self.episode.max_pose_error),
@@ -329,6 +326,16 @@ fn parse(text: &str, path: &Path) -> Result<EnvConfig, EnvError> {
     let config: EnvConfig = formats::toml::parse(text, path)?;
     config.validate(path)?;
     Ok(config)
+}
+
+/// What is wrong with the start noise `angle` (rad) and `speed` (rad/s) of the table `table`
+/// (`episode` here, `collect` in the muscle predictor's configuration), `None` if both are valid
+/// standard deviations: finite and ≥ 0.
+pub fn start_noise_problem(table: &str, angle: f64, speed: f64) -> Option<String> {
+    [("start_noise_angle", angle), ("start_noise_speed", speed)]
+        .into_iter()
+        .find(|(_, v)| !(v.is_finite() && *v >= 0.0))
+        .map(|(name, v)| format!("{table}.{name} = {v} (expected a standard deviation ≥ 0)"))
 }
 
 #[cfg(test)]

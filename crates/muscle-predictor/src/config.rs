@@ -194,15 +194,12 @@ impl PredictorConfig {
                 return Err(bad(format!("{name} = {v} (expected 0 < value < 1)")));
             }
         }
-        for (name, v) in [
-            ("collect.start_noise_angle", self.collect.start_noise_angle),
-            ("collect.start_noise_speed", self.collect.start_noise_speed),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(bad(format!(
-                    "{name} = {v} (expected a standard deviation ≥ 0)"
-                )));
-            }
+        if let Some(problem) = gait_env::config::start_noise_problem(
+            "collect",
+            self.collect.start_noise_angle,
+            self.collect.start_noise_speed,
+        ) {
+            return Err(bad(problem));
         }
         let lr = self.fit.learning_rate;
         if !(lr.is_finite() && lr > 0.0) {

@@ -31,28 +31,35 @@ pub struct StepsCsv {
 /// Shortest round-trip decimal, in plain notation for ordinary magnitudes and exponent notation
 /// for tiny or huge ones (Rust's `Display` would spell 1e-20 with twenty zeros); a NaN or infinity
 /// (the state of a diverged step) is an empty cell, so no reader takes it for a value.
-fn number(out: &mut String, x: f64) {
-    let a = x.abs();
+fn number<T: Decimal>(out: &mut String, x: T) {
+    let Some(a) = x.magnitude() else {
+        return;
+    };
     // Writing into a String cannot fail.
-    let _ = if !x.is_finite() {
-        Ok(())
-    } else if x == 0.0 || (1e-5..1e16).contains(&a) {
+    let _ = if a == 0.0 || (1e-5..1e16).contains(&a) {
         write!(out, "{x}")
     } else {
         write!(out, "{x:e}")
     };
 }
 
-/// The same for an f32 (its own shortest decimal, not the f64 one's).
-fn number32(out: &mut String, x: f32) {
-    let a = x.abs();
-    let _ = if !x.is_finite() {
-        Ok(())
-    } else if x == 0.0 || (1e-5..1e16).contains(&a) {
-        write!(out, "{x}")
-    } else {
-        write!(out, "{x:e}")
-    };
+/// f64 and f32 cells, each written as its own shortest decimal (an f32 observation not as the
+/// longer decimal of its f64 widening).
+trait Decimal: std::fmt::Display + std::fmt::LowerExp + Copy {
+    /// |x|, `None` where x is not finite.
+    fn magnitude(self) -> Option<f64>;
+}
+
+impl Decimal for f64 {
+    fn magnitude(self) -> Option<f64> {
+        self.is_finite().then(|| self.abs())
+    }
+}
+
+impl Decimal for f32 {
+    fn magnitude(self) -> Option<f64> {
+        self.is_finite().then(|| f64::from(self.abs()))
+    }
 }
 
 impl StepsCsv {
@@ -158,7 +165,7 @@ impl StepsCsv {
         }
         for o in env.observation() {
             t.push(',');
-            number32(t, *o);
+            number(t, *o);
         }
         t.push('\n');
         self.rows += 1;

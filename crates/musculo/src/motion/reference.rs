@@ -212,71 +212,62 @@ pub const MAX_REFERENCE_FRAMES: usize = 1_000_000;
 
 /// Checks every setting of `config` (ranges; caps on the counts that size the output).
 pub fn check_config(config: &ReferenceConfig) -> Result<(), ReferenceError> {
-    let positive = [
-        ("control_dt", config.control_dt),
-        ("min_swing", config.min_swing),
-        ("support_height", config.support_height),
-        ("support_speed", config.support_speed),
-        ("support_window", config.support_window),
+    // (field, value, whether 0 is allowed, the largest sensible value in s)
+    let reals = [
+        ("control_dt", config.control_dt, false, Some(1.0)),
+        ("min_swing", config.min_swing, false, None),
+        ("support_height", config.support_height, false, None),
+        ("support_speed", config.support_speed, false, None),
+        ("support_window", config.support_window, false, Some(60.0)),
+        ("seam_blend", config.seam_blend, true, Some(60.0)),
+        ("angle_weight", config.angle_weight, true, None),
+        ("angle_smoothness", config.angle_smoothness, true, None),
+        (
+            "translation_smoothness",
+            config.translation_smoothness,
+            true,
+            None,
+        ),
+        ("free_penetration", config.free_penetration, true, None),
+        ("anchor_weight", config.anchor_weight, true, None),
+        ("translation_weight", config.translation_weight, true, None),
     ];
-    for (field, value) in positive {
-        if !(value.is_finite() && value > 0.0) {
-            return Err(ReferenceError::Config {
-                field,
-                value: value.to_string(),
-                expected: "a finite number > 0".into(),
-            });
+    for (field, value, zero_allowed, max) in reals {
+        let bad = |expected: String| ReferenceError::Config {
+            field,
+            value: value.to_string(),
+            expected,
+        };
+        let above_lower = if zero_allowed {
+            value >= 0.0
+        } else {
+            value > 0.0
+        };
+        if !(value.is_finite() && above_lower) {
+            let bound = if zero_allowed { "≥ 0" } else { "> 0" };
+            return Err(bad(format!("a finite number {bound}")));
         }
-    }
-    let non_negative = [
-        ("seam_blend", config.seam_blend),
-        ("angle_weight", config.angle_weight),
-        ("angle_smoothness", config.angle_smoothness),
-        ("translation_smoothness", config.translation_smoothness),
-        ("free_penetration", config.free_penetration),
-        ("anchor_weight", config.anchor_weight),
-        ("translation_weight", config.translation_weight),
-    ];
-    for (field, value) in non_negative {
-        if !(value.is_finite() && value >= 0.0) {
-            return Err(ReferenceError::Config {
-                field,
-                value: value.to_string(),
-                expected: "a finite number ≥ 0".into(),
-            });
+        if let Some(max) = max
+            && value > max
+        {
+            return Err(bad(format!("at most {max} s")));
         }
-    }
-    if !(2..=MAX_REFERENCE_FRAMES).contains(&config.frames) {
-        return Err(ReferenceError::Config {
-            field: "frames",
-            value: config.frames.to_string(),
-            expected: format!("2 to {MAX_REFERENCE_FRAMES}"),
-        });
     }
     let counts = [
-        ("settle_repeats", config.settle_repeats, 100),
-        ("iterations", config.iterations, 1000),
+        ("frames", config.frames, 2, MAX_REFERENCE_FRAMES),
+        ("settle_repeats", config.settle_repeats, 0, 100),
+        ("iterations", config.iterations, 0, 1000),
     ];
-    for (field, value, max) in counts {
-        if value > max {
+    for (field, value, min, max) in counts {
+        if !(min..=max).contains(&value) {
             return Err(ReferenceError::Config {
                 field,
                 value: value.to_string(),
-                expected: format!("at most {max}"),
-            });
-        }
-    }
-    let windows = [
-        ("control_dt", config.control_dt, 1.0),
-        ("support_window", config.support_window, 60.0),
-        ("seam_blend", config.seam_blend, 60.0),
-    ];
-    for (field, value, max) in windows {
-        if value > max {
-            return Err(ReferenceError::Config {
-                field,
-                value: value.to_string(),
-                expected: format!("at most {max} s"),
+                expected: if min == 0 {
+                    format!("at most {max}")
+                } else {
+                    format!("{min} to {max}")
+                },
             });
         }
     }
