@@ -18,7 +18,8 @@ use crate::tables::{
 pub struct SeedRuns<'a, R> {
     /// The configuration (a grid point without its seed).
     pub label: &'a str,
-    /// Per seed with complete cycles, that run's rows (Table 4.6 or 4.7).
+    /// Per seed with complete cycles, that run's rows (Table 4.6 or 4.7); empty where no seed has
+    /// any (the configuration is listed with 0 seeds).
     pub runs: Vec<&'a [R]>,
 }
 
@@ -115,6 +116,19 @@ fn csv_stats(stats: &[SeedStat; 6]) -> Vec<String> {
         .collect()
 }
 
+/// The measure cells of a configuration none of whose seeds has complete gait cycles.
+const MD_NONE: &str = "- | - | - | - | - | - |";
+
+/// The CSV record of a configuration none of whose seeds has complete gait cycles: its label,
+/// `keys` empty key cells (joint, or leg and joint), 0 seeds, empty measures.
+fn csv_none(label: &str, keys: usize) -> Vec<String> {
+    let mut rec = vec![label.to_string()];
+    rec.extend(std::iter::repeat_n(String::new(), keys));
+    rec.push("0".to_string());
+    rec.extend(csv_stats(&[(f64::NAN, f64::NAN, 0); 6]));
+    rec
+}
+
 fn csv_measure_header() -> Vec<String> {
     CSV_MEASURE_HEADER[..6]
         .iter()
@@ -135,7 +149,11 @@ pub fn left_right_seeds_markdown(configs: &[SeedRuns<'_, LeftRightRow>]) -> Stri
     let _ = writeln!(s, "| Configuration | Joint | seeds | {MD_HEADER}");
     let _ = writeln!(s, "|---|---|---:|{MD_RULE}");
     for c in configs {
-        for (joint, n, stats) in aggregate(&c.runs, |r| r.joint, |r| &r.measures) {
+        let rows = aggregate(&c.runs, |r| r.joint, |r| &r.measures);
+        if rows.is_empty() {
+            let _ = writeln!(s, "| {} | - | 0 | {}", md_escape(c.label), MD_NONE);
+        }
+        for (joint, n, stats) in rows {
             let _ = writeln!(
                 s,
                 "| {} | {} | {n} | {}",
@@ -157,7 +175,11 @@ pub fn left_right_seeds_csv(configs: &[SeedRuns<'_, LeftRightRow>]) -> Result<St
     header.extend(csv_measure_header());
     w.write_record(&header).map_err(csv_err)?;
     for c in configs {
-        for (joint, n, stats) in aggregate(&c.runs, |r| r.joint, |r| &r.measures) {
+        let rows = aggregate(&c.runs, |r| r.joint, |r| &r.measures);
+        if rows.is_empty() {
+            w.write_record(csv_none(c.label, 1)).map_err(csv_err)?;
+        }
+        for (joint, n, stats) in rows {
             let mut rec = vec![
                 c.label.to_string(),
                 joint.label().to_string(),
@@ -182,7 +204,11 @@ pub fn model_imitation_seeds_markdown(configs: &[SeedRuns<'_, ModelImitationRow>
     let _ = writeln!(s, "| Configuration | Leg | Joint | seeds | {MD_HEADER}");
     let _ = writeln!(s, "|---|---|---|---:|{MD_RULE}");
     for c in configs {
-        for ((side, joint), n, stats) in aggregate(&c.runs, side_joint, |r| &r.measures) {
+        let rows = aggregate(&c.runs, side_joint, |r| &r.measures);
+        if rows.is_empty() {
+            let _ = writeln!(s, "| {} | - | - | 0 | {}", md_escape(c.label), MD_NONE);
+        }
+        for ((side, joint), n, stats) in rows {
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {n} | {}",
@@ -205,7 +231,11 @@ pub fn model_imitation_seeds_csv(configs: &[SeedRuns<'_, ModelImitationRow>]) ->
     header.extend(csv_measure_header());
     w.write_record(&header).map_err(csv_err)?;
     for c in configs {
-        for ((side, joint), n, stats) in aggregate(&c.runs, side_joint, |r| &r.measures) {
+        let rows = aggregate(&c.runs, side_joint, |r| &r.measures);
+        if rows.is_empty() {
+            w.write_record(csv_none(c.label, 2)).map_err(csv_err)?;
+        }
+        for ((side, joint), n, stats) in rows {
             let mut rec = vec![
                 c.label.to_string(),
                 side.label().to_string(),
@@ -250,6 +280,32 @@ mod tests {
             measures: measures(rmse, ts),
             n_cycles: [10, 10],
         }
+    }
+
+    /// A configuration none of whose seeds has complete cycles is listed with 0 seeds, not left out.
+    #[test]
+    fn a_configuration_without_cycles_is_listed() {
+        let config = SeedRuns::<LeftRightRow> {
+            label: "hops",
+            runs: Vec::new(),
+        };
+        let md = left_right_seeds_markdown(std::slice::from_ref(&config));
+        assert!(
+            md.contains("| hops | - | 0 | - | - | - | - | - | - |"),
+            "{md}"
+        );
+        let csv = left_right_seeds_csv(&[config]).unwrap();
+        let line = csv.lines().nth(1).unwrap();
+        assert_eq!(line.split(',').count(), 3 + 18, "{line}");
+        assert!(line.starts_with("hops,,0,,,0,"), "{line}");
+        let config = SeedRuns::<ModelImitationRow> {
+            label: "hops",
+            runs: Vec::new(),
+        };
+        let md = model_imitation_seeds_markdown(std::slice::from_ref(&config));
+        assert!(md.contains("| hops | - | - | 0 | - |"), "{md}");
+        let csv = model_imitation_seeds_csv(&[config]).unwrap();
+        assert!(csv.lines().nth(1).unwrap().starts_with("hops,,,0,,,0,"));
     }
 
     #[test]

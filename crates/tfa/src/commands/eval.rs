@@ -663,9 +663,15 @@ fn summary_markdown(
     );
     s += "| | mean | sd | min | max |\n|---|---|---|---|---|\n";
     for (name, st) in [("return", o.returns), ("length (steps)", o.lengths)] {
+        // One episode has no sample sd (Stats::of gives 0 for it).
+        let sd = if o.episodes.len() > 1 {
+            format!("{:.3}", st.sd)
+        } else {
+            "-".to_string()
+        };
         s += &format!(
-            "| {name} | {:.3} | {:.3} | {:.3} | {:.3} |\n",
-            st.mean, st.sd, st.min, st.max
+            "| {name} | {:.3} | {sd} | {:.3} | {:.3} |\n",
+            st.mean, st.min, st.max
         );
     }
     let mut ends: Vec<(&str, usize)> = Vec::new();
@@ -678,7 +684,7 @@ fn summary_markdown(
     }
     let ends: Vec<String> = ends.iter().map(|(l, n)| format!("{l} × {n}")).collect();
     s += &format!(
-        "\nsd: sample standard deviation. Episode ends: {}.\n\n",
+        "\nsd: sample standard deviation (`-` for one episode). Episode ends: {}.\n\n",
         ends.join(", ")
     );
     s += "## Gait cycles\n\n";

@@ -805,22 +805,31 @@ fn write_combined(outcomes: &[(&Point, EvalOutcome)], dir: &Path) -> anyhow::Res
             write_comparison(&with_cycles, imitation, dir)
                 .with_context(|| format!("writing the comparison into {}", dir.display()))?,
         );
-        files.extend(write_symmetry_over_seeds(&with_cycles, dir)?);
+        // Every configuration, those whose seeds have no gait cycles included (listed with 0 seeds).
+        let reports: Vec<(&str, Option<&gait_analysis::RunReport>)> = outcomes
+            .iter()
+            .map(|(p, o)| (p.name.as_str(), o.report.as_ref()))
+            .collect();
+        files.extend(write_symmetry_over_seeds(&reports, dir)?);
     }
     Ok(files)
 }
 
 /// Tables 4.6 and 4.7 over seeds (`symmetry_{left_right,model_imitation}_seeds.{md,csv}`): the
-/// points with gait cycles grouped by configuration ([`ablation::configuration_of`]).
+/// points grouped by configuration ([`ablation::configuration_of`]), each averaged over its points
+/// with gait cycles (a report); a configuration with none is listed with 0 seeds.
 fn write_symmetry_over_seeds(
-    with_cycles: &[(&str, &gait_analysis::RunReport)],
+    reports: &[(&str, Option<&gait_analysis::RunReport>)],
     dir: &Path,
 ) -> anyhow::Result<Vec<PathBuf>> {
-    let groups = gait_analysis::stats::group_in_order(
-        with_cycles
+    let groups: Vec<(&str, Vec<&gait_analysis::RunReport>)> = gait_analysis::stats::group_in_order(
+        reports
             .iter()
             .map(|&(point, report)| (ablation::configuration_of(point), report)),
-    );
+    )
+    .into_iter()
+    .map(|(config, reports)| (config, reports.into_iter().flatten().collect()))
+    .collect();
     fn seed_runs<'a, R>(
         groups: &[(&'a str, Vec<&'a gait_analysis::RunReport>)],
         rows: fn(&'a gait_analysis::RunReport) -> &'a [R],
