@@ -20,7 +20,9 @@ fn mcap_and_mot_round_trip() {
         recorder.record(env, episode, outcome)
     })
     .unwrap();
-    let (counts, mots) = recorder.finish(&env, Some(&mot_path), Vec::new()).unwrap();
+    let (counts, mots) = recorder
+        .finish(&env, Some(&mot_path), None, Vec::new())
+        .unwrap();
     // One continuous motion per file: `run.0.mot`, `run.1.mot`.
     assert_eq!(mots, [dir.join("run.0.mot"), dir.join("run.1.mot")]);
     assert!(!mot_path.exists());

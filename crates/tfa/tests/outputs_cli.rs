@@ -126,3 +126,76 @@ fn record_failing_on_its_mot_writes_no_mcap() {
     assert!(stderr(&o).contains("missing/ep.mot"), "{}", stderr(&o));
     assert!(s.files().is_empty(), "left behind: {:?}", s.files());
 }
+
+/// `record --grf`: per episode, the feet's external loads (`.mot`) with their `ExternalLoads` XML,
+/// as many rows as the episode's coordinates `.mot` (the initial instant, then each step's mean at
+/// its middle), the XML naming its own data file; a `--grf` that is no `.mot` is refused.
+#[test]
+fn record_writes_opensim_external_loads() {
+    let s = Scratch::new("grf");
+    let o = tfa(&[
+        "record",
+        "--policy",
+        "zero",
+        "--episodes",
+        "2",
+        "--out",
+        &s.path("ep.mcap"),
+        "--mot",
+        &s.path("ep.mot"),
+        "--grf",
+        &s.path("ep_grf.mot"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let files = s.files();
+    for f in [
+        "ep.0.mot",
+        "ep.1.mot",
+        "ep_grf.0.mot",
+        "ep_grf.0.xml",
+        "ep_grf.1.mot",
+        "ep_grf.1.xml",
+        "ep_grf.mot.config.toml",
+    ] {
+        assert!(files.iter().any(|x| x == f), "{f} missing from {files:?}");
+    }
+    let rows = |name: &str| -> Vec<Vec<f64>> {
+        let text = std::fs::read_to_string(s.path(name)).unwrap();
+        let body = text.split("endheader\n").nth(1).unwrap();
+        body.lines()
+            .skip(1)
+            .map(|l| l.split('\t').map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    for k in 0..2 {
+        let (motion, loads) = (
+            rows(&format!("ep.{k}.mot")),
+            rows(&format!("ep_grf.{k}.mot")),
+        );
+        assert_eq!(motion.len(), loads.len());
+        assert_eq!(loads[0].len(), 19);
+        assert_eq!((loads[0][0], loads[1][0]), (0.0, 0.005));
+        assert!((loads[2][0] - 0.015).abs() < 1e-12);
+        // The feet carry the body at some point (the weight is 661 N) and never pull on it.
+        let vertical: Vec<f64> = loads.iter().map(|r| r[2] + r[11]).collect();
+        assert!(vertical.iter().any(|&f| f > 400.0), "{vertical:?}");
+        assert!(vertical.iter().all(|&f| f >= 0.0), "{vertical:?}");
+        let xml = std::fs::read_to_string(s.path(&format!("ep_grf.{k}.xml"))).unwrap();
+        assert!(
+            xml.contains(&format!("<datafile>ep_grf.{k}.mot</datafile>")),
+            "{xml}"
+        );
+        assert!(xml.contains("<applied_to_body>calcn_r</applied_to_body>"));
+    }
+    let o = tfa(&[
+        "record",
+        "--policy",
+        "zero",
+        "--out",
+        &s.path("bad.mcap"),
+        "--grf",
+        &s.path("ep_grf.csv"),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--grf") && stderr(&o).contains("expected a .mot file"));
+}

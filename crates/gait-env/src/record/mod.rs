@@ -1,5 +1,6 @@
-//! Recording episodes: MCAP for Foxglove ([`mcap_file`], [`scene`]), OpenSim `.mot` ([`MotRecorder`])
-//! and the per-step CSV ([`steps_csv`]); gait-analysis records of episodes and of the imitation data
+//! Recording episodes: MCAP for Foxglove ([`mcap_file`], [`scene`]), OpenSim `.mot` ([`MotRecorder`]),
+//! OpenSim external loads (the feet's ground reactions, [`Recorder::with_ground_reactions`]) and the
+//! per-step CSV ([`steps_csv`]); gait-analysis records of episodes and of the imitation data
 //! ([`gait`]).
 //!
 //! [`Recorder`] takes the environment after every reset and step and writes, per instant, one
@@ -15,6 +16,7 @@ pub mod steps_csv;
 use std::path::Path;
 
 use musculo::motion::Motion;
+use musculo::motion::ground_reactions::{GroundReactionPlan, GroundReactionRecorder};
 use serde_json::{Map, Value, json};
 
 use crate::env::{GaitEnv, StepOutcome};
@@ -76,6 +78,9 @@ pub struct Recorder {
     mcap: McapRecorder,
     /// One `.mot` per episode (a motion file is one continuous motion).
     mot: Option<Vec<MotRecorder>>,
+    /// The feet's external forces and one external-loads `.mot` per episode
+    /// ([`Recorder::with_ground_reactions`]).
+    grf: Option<(GroundReactionPlan, Vec<GroundReactionRecorder>)>,
     scene: Scene,
     frame: SceneFrame,
     instant: u64,
@@ -95,11 +100,21 @@ impl Recorder {
         Ok(Recorder {
             mcap: McapRecorder::create(path, config_toml)?,
             mot: with_mot.then(Vec::new),
+            grf: None,
             scene: Scene::new(spec.model()),
             frame: SceneFrame::default(),
             instant: 0,
             dt_ns: (spec.config().sim.control_dt * 1e9).round() as u64,
         })
+    }
+
+    /// Also collects each foot's ground reaction (force, centre of pressure, free torque) per instant,
+    /// written by [`Recorder::finish`] as OpenSim external loads
+    /// ([`musculo::motion::ground_reactions`]).
+    pub fn with_ground_reactions(mut self, env: &GaitEnv) -> Result<Recorder, EnvError> {
+        let plan = GroundReactionPlan::new(env.spec().plan()).map_err(EnvError::Invalid)?;
+        self.grf = Some((plan, Vec::new()));
+        Ok(self)
     }
 
     /// Records the environment's current state: after a reset (`outcome` `None`) or a step. Call it
@@ -117,15 +132,31 @@ impl Recorder {
         let scene = scene_update(&self.frame, time_ns);
         let state = state_message(env, episode, outcome);
         self.mcap.write_step(time_ns, &scene, &state)?;
+        // A diverged step's state is no pose: OpenSim would show (and spline) NaN.
+        let finite = data.q.iter().chain(&data.qdot).all(|v| v.is_finite());
+        let dt = spec.config().sim.control_dt;
         if let Some(mots) = &mut self.mot {
             if mots.len() <= episode {
                 mots.resize_with(episode + 1, MotRecorder::default);
             }
             let mot = &mut mots[episode];
-            // A diverged step's state is no pose: OpenSim would show (and spline) NaN.
-            if data.q.iter().chain(&data.qdot).all(|v| v.is_finite()) {
-                let time = mot.len() as f64 * spec.config().sim.control_dt;
-                mot.push(time, &data.q, &data.qdot);
+            if finite {
+                mot.push(mot.len() as f64 * dt, &data.q, &data.qdot);
+            }
+        }
+        if let Some((plan, episodes)) = &mut self.grf {
+            if episodes.len() <= episode {
+                episodes.resize_with(episode + 1, GroundReactionRecorder::default);
+            }
+            let grf = &mut episodes[episode];
+            if finite {
+                // The initial instant, then each step's means at its middle (ground_reactions).
+                match (grf.is_empty(), outcome) {
+                    (true, _) | (_, None) => grf.push(plan, 0.0, data),
+                    (false, Some(_)) => {
+                        grf.push_step_mean(plan, (grf.len() as f64 - 0.5) * dt, data)
+                    }
+                }
             }
         }
         self.instant += 1;
@@ -133,13 +164,16 @@ impl Recorder {
     }
 
     /// Finishes the MCAP file and writes the `.mot` files to `mot_path` if collected — one per
-    /// episode, `mot_path` itself for one episode, else [`episode_mot_path`] — together with
+    /// episode, `mot_path` itself for one episode, else [`episode_mot_path`] — and likewise the
+    /// external-loads `.mot` files to `grf_path` (if collected, [`Recorder::with_ground_reactions`]),
+    /// each with its `ExternalLoads` XML beside it (the same name with `.xml`), together with
     /// `others` (the caller's further outputs): all or none ([`atomic_io::commit_all`]). Returns the
-    /// message counts and the `.mot` files written.
+    /// message counts and the files written (coordinates, then external loads and their XML).
     pub fn finish(
         self,
         env: &GaitEnv,
         mot_path: Option<&Path>,
+        grf_path: Option<&Path>,
         others: Vec<atomic_io::PendingFile>,
     ) -> Result<(RecordingCounts, Vec<std::path::PathBuf>), EnvError> {
         let (mcap, counts) = self.mcap.finish_pending()?;
@@ -164,6 +198,31 @@ impl Recorder {
                     text.as_bytes(),
                 )?);
                 written.push(file);
+            }
+        }
+        if let (Some((plan, episodes)), Some(path)) = (&self.grf, grf_path) {
+            for (episode, grf) in episodes.iter().enumerate() {
+                let file = match episodes.len() {
+                    1 => path.to_path_buf(),
+                    _ => episode_mot_path(path, episode),
+                };
+                let text = grf.mot_text(
+                    plan,
+                    &format!("{} ground reactions", env.spec().model().name),
+                );
+                outputs.push(atomic_io::PendingFile::with_contents(
+                    &file,
+                    text.as_bytes(),
+                )?);
+                // OpenSim finds the data file relative to the XML: the name alone.
+                let datafile = file.file_name().map(|n| n.to_string_lossy().into_owned());
+                let xml_file = file.with_extension("xml");
+                let xml = plan.external_loads_xml(datafile.as_deref().unwrap_or_default());
+                outputs.push(atomic_io::PendingFile::with_contents(
+                    &xml_file,
+                    xml.as_bytes(),
+                )?);
+                written.extend([file, xml_file]);
             }
         }
         outputs.extend(others);

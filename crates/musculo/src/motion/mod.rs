@@ -19,9 +19,11 @@
 //! [`ReadOptions`] ([`Motion::read_with`]) override the angle unit (a CSV in degrees), rename file
 //! columns to model coordinates, and require a column for every unlocked coordinate.
 //!
-//! Submodules: [`playback`] (foot contacts of a motion played kinematically on a model) and
-//! [`reference`] (a reference motion made consistent with a model's contacts).
+//! Submodules: [`playback`] (foot contacts of a motion played kinematically on a model),
+//! [`reference`] (a reference motion made consistent with a model's contacts) and
+//! [`ground_reactions`] (the simulator's foot forces as OpenSim external loads).
 
+pub mod ground_reactions;
 pub mod playback;
 mod read;
 pub mod reference;

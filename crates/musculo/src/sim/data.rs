@@ -77,6 +77,15 @@ pub struct SimData {
     pub contact_damping: Vec<f64>,
     /// Per contact sphere: force on the sphere's body (ground, N) and its point of application (m).
     pub sphere_forces: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// Per contact sphere, over the last control step: the mean force on the sphere's body (ground, N)
+    /// and the mean of its moment about the ground origin (N·m) — the trapezoidal rule over the
+    /// accepted pieces (tfa backend; the forces held over each substep with rapier). Impulse-true where
+    /// the instantaneous `sphere_forces` of the step's end are one sample of a force that changes
+    /// within the step (a foot's impact). After a reset or restore: the forces at that state.
+    pub sphere_step_means: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// The running sums of `sphere_step_means` and the last sample they were taken from.
+    pub(crate) step_means_sum: Vec<(Vector3<f64>, Vector3<f64>)>,
+    pub(crate) step_means_last: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// Per contact sphere: normal stiffness k_n = ∂f/∂δ (N/m) of its Hunt–Crossley force at this state
     /// (see `contact_stage`); zero when not touching.
     pub sphere_stiffness: Vec<f64>,
@@ -211,6 +220,55 @@ pub struct JointSpaceData {
 }
 
 impl SimData {
+    /// Starts a control step's means: zero sums, the current forces as the last sample.
+    pub(crate) fn begin_step_means(&mut self) {
+        for (sum, (last, now)) in self.step_means_sum.iter_mut().zip(
+            self.step_means_last
+                .iter_mut()
+                .zip(self.sphere_forces.iter()),
+        ) {
+            *sum = (Vector3::zeros(), Vector3::zeros());
+            *last = (now.0, now.1.cross(&now.0));
+        }
+    }
+
+    /// Adds a piece of length `h` from the last sample to the current forces (trapezoidal rule).
+    pub(crate) fn add_piece_to_step_means(&mut self, h: f64) {
+        for ((sum, last), (f, p)) in self
+            .step_means_sum
+            .iter_mut()
+            .zip(self.step_means_last.iter_mut())
+            .zip(&self.sphere_forces)
+        {
+            let now = (*f, p.cross(f));
+            sum.0 += 0.5 * h * (last.0 + now.0);
+            sum.1 += 0.5 * h * (last.1 + now.1);
+            *last = now;
+        }
+    }
+
+    /// Adds a piece of length `h` over which the current forces are held (rapier backend).
+    pub(crate) fn add_held_piece_to_step_means(&mut self, h: f64) {
+        for (sum, (f, p)) in self.step_means_sum.iter_mut().zip(&self.sphere_forces) {
+            sum.0 += h * f;
+            sum.1 += h * p.cross(f);
+        }
+    }
+
+    /// The means of a control step of length `dt` from the sums.
+    pub(crate) fn finish_step_means(&mut self, dt: f64) {
+        for (mean, sum) in self.sphere_step_means.iter_mut().zip(&self.step_means_sum) {
+            *mean = (sum.0 / dt, sum.1 / dt);
+        }
+    }
+
+    /// The means at a state no step led to (a reset or restore): the forces there.
+    pub(crate) fn hold_step_means(&mut self) {
+        for (mean, (f, p)) in self.sphere_step_means.iter_mut().zip(&self.sphere_forces) {
+            *mean = (*f, p.cross(f));
+        }
+    }
+
     /// Preallocates the data of `plan`.
     pub fn new(plan: &SimPlan) -> SimData {
         let model = &plan.model;
@@ -236,6 +294,9 @@ impl SimData {
             limit_springs: vec![(0.0, 0.0, 0.0); plan.limits.len()],
             contact_damping: vec![0.0; n_c],
             sphere_forces: vec![(Vector3::zeros(), Vector3::zeros()); plan.spheres.len()],
+            sphere_step_means: vec![(Vector3::zeros(), Vector3::zeros()); plan.spheres.len()],
+            step_means_sum: vec![(Vector3::zeros(), Vector3::zeros()); plan.spheres.len()],
+            step_means_last: vec![(Vector3::zeros(), Vector3::zeros()); plan.spheres.len()],
             sphere_damping: vec![(0.0, 0.0); plan.spheres.len()],
             sphere_stiffness: vec![0.0; plan.spheres.len()],
             simbody_contact_differs: false,

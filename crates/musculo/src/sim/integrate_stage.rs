@@ -108,12 +108,14 @@ const ERROR_ORDER: f64 = 3.0;
 pub(super) fn control_step(plan: &SimPlan, data: &mut SimData) {
     let h = plan.substep();
     let tolerance = plan.config.step_tolerance;
+    data.begin_step_means();
     for _ in 0..plan.config.substeps {
         match plan.config.step {
             StepScheme::Dyadic => dyadic_substep(plan, data, h, tolerance),
             StepScheme::Multirate => multirate_substep(plan, data, h, tolerance),
         }
     }
+    data.finish_step_means(h * plan.config.substeps as f64);
 }
 
 /// One substep of `h` as a sequence of pieces of h/2ᵈ, d ≤ [`MAX_DEPTH`], each starting on a
@@ -180,6 +182,9 @@ fn controlled_pieces(
         if can_halve {
             after_accepting(data, piece, depth, fast_error);
         }
+        // (the forces of the piece's evaluation, at its predicted end state: the trapezoidal rule's
+        // own f(q_pred, v_pred), before the implicit correction)
+        data.add_piece_to_step_means(piece);
         position += 1usize << (MAX_DEPTH - depth);
         wanted = depth;
         let longer_passes = error * 2f64.powf(ERROR_ORDER) <= tolerance;

@@ -414,6 +414,7 @@ impl Sim {
                 rapier_stage::reset(&self.plan, rapier, world, &mut self.data, init)?;
             }
         }
+        self.data.hold_step_means();
         self.diverged = false;
         Ok(())
     }
@@ -435,9 +436,11 @@ impl Sim {
                 integrate_stage::report(plan, &mut self.data);
             }
             (BackendPlan::Rapier(rapier), Some(world)) => {
+                self.data.begin_step_means();
                 for _ in 0..plan.config.substeps {
                     rapier_stage::substep(plan, rapier, world, &mut self.data);
                 }
+                self.data.finish_step_means(plan.config.control_dt);
             }
             // The world is built by the first reset (`from_plan` tries one): none yet, none to step.
             (BackendPlan::Rapier(_), None) => return Err(SimError::NeedsReset),
@@ -626,6 +629,7 @@ impl Sim {
                 )));
             }
         }
+        self.data.hold_step_means();
         self.diverged = snapshot.diverged;
         Ok(())
     }

@@ -28,6 +28,7 @@ pub(super) fn substep(
     data: &mut SimData,
 ) {
     let h = plan.substep();
+    data.add_held_piece_to_step_means(h);
     apply_forces(plan, rapier, world, data);
     world.step();
     kinematics_stage::update(plan, rapier, world, data, h);
@@ -129,6 +130,7 @@ fn start_half_step(
     data: &mut SimData,
 ) {
     let h = plan.substep();
+    data.add_held_piece_to_step_means(h);
     apply_forces(plan, rapier, world, data);
     world.step();
     world.read_state(&rapier.layout, &mut data.qddot, &mut data.qdot_half);

@@ -30,6 +30,11 @@ pub struct RecordArgs {
     /// Also write the coordinates as an OpenSim motion file (`.mot`).
     #[arg(long)]
     pub mot: Option<PathBuf>,
+    /// Also write each foot's ground reaction force, centre of pressure and free torque as OpenSim
+    /// external loads (`.mot`, N and m, ground frame) with its `ExternalLoads` XML beside it (the
+    /// same name with `.xml`): with `--mot`'s coordinates, what OpenSim's Inverse Dynamics reads.
+    #[arg(long)]
+    pub grf: Option<PathBuf>,
     /// Also write one CSV row per instant: state, applied controls, reward terms, observation
     /// (columns: `gait_env::record::steps_csv`; `tools/opensim_rollout.py` writes the same).
     #[arg(long)]
@@ -76,6 +81,19 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             mot.display()
         );
         crate::io::refuse_run_file(mot, "--mot")?;
+    }
+    if let Some(grf) = &args.grf {
+        anyhow::ensure!(
+            grf.extension().is_some_and(|e| e == "mot"),
+            "--grf {}: expected a .mot file",
+            grf.display()
+        );
+        anyhow::ensure!(
+            args.mot.as_ref().is_none_or(|m| m != grf),
+            "--grf {}: the same file as --mot",
+            grf.display()
+        );
+        crate::io::refuse_run_file(grf, "--grf")?;
     }
     if let Some(csv) = &args.csv {
         anyhow::ensure!(
@@ -136,6 +154,9 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     let config_toml = spec.config().to_toml();
     let mut env = GaitEnv::new(spec.clone(), args.seed);
     let mut recorder = Recorder::create(&args.out, &env, &config_toml, args.mot.is_some())?;
+    if args.grf.is_some() {
+        recorder = recorder.with_ground_reactions(&env)?;
+    }
     let mut steps = args.csv.as_ref().map(|_| StepsCsv::new(&env));
     // How often OpenSim's contact loop would differ from the one simulated (docs/simulator_fidelity.md).
     let mut contact_differs = ContactDifferences::default();
@@ -160,9 +181,14 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             steps.text().as_bytes(),
         )?);
     }
-    for output in [Some(&args.out), args.mot.as_ref(), args.csv.as_ref()]
-        .into_iter()
-        .flatten()
+    for output in [
+        Some(&args.out),
+        args.mot.as_ref(),
+        args.grf.as_ref(),
+        args.csv.as_ref(),
+    ]
+    .into_iter()
+    .flatten()
     {
         let path = crate::io::config_path_for(output);
         others.push(atomic_io::PendingFile::with_contents(
@@ -170,7 +196,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             config_toml.as_bytes(),
         )?);
     }
-    let (counts, mots) = recorder.finish(&env, args.mot.as_deref(), others)?;
+    let (counts, mots) = recorder.finish(&env, args.mot.as_deref(), args.grf.as_deref(), others)?;
     println!(
         "recorded {} episode(s), {} steps: {} ({} scene + {} state messages){}",
         stats.episodes.len(),

@@ -1,0 +1,535 @@
+//! Ground reactions for OpenSim: each foot's contact force as the force, centre of pressure and free
+//! torque of an OpenSim `ExternalForce`, written as an external-loads motion file (`.mot`) with its
+//! `ExternalLoads` XML — what OpenSim's Inverse Dynamics, Static Optimization and CMC tools read
+//! next to a coordinates `.mot`.
+//!
+//! One external force per foot (`HuntCrossleyForce`) and rigid body group: a foot's spheres on bodies
+//! joined by `WeldJoint`s (the thesis model's right foot: `calcn_r` and `toes_r`) are one force applied
+//! to the group's body nearest the root that carries a sphere (`calcn_r`), which is exact for a weld;
+//! spheres on bodies that move against each other get one force each (`<foot>_<body>`).
+//!
+//! For the spheres' forces F_i at their contact points p_i (ground frame, from the simulator), with
+//! F = Σ F_i and M = Σ (p_i − r₀) × F_i about the ground plane's point r₀ (normal n), the centre of
+//! pressure on the plane and the free torque about n are
+//!
+//! ```text
+//! F_n = n·F,   s = n × M / F_n,   CoP = r₀ + s,   τ = n·M − n·(s × F),   torque = τ n
+//! ```
+//!
+//! so that F at the CoP plus the torque has the spheres' resultant moment (Winter, *Biomechanics and
+//! Motor Control of Human Movement*, 4th ed., §5.3; OpenSim's `ExternalForce` reads the point and the
+//! torque in ground). Where the foot carries no normal load (F_n ≤ 0, in swing) force, point and
+//! torque are written as zeros, as OpenSim's GRF examples do.
+//!
+//! A recording ([`GroundReactionRecorder`]) writes, after the initial instant, each control step's
+//! *mean* force and moment (`SimData::sphere_step_means`, the trapezoidal rule over the integrator's
+//! pieces) at the step's middle: one sample per 10 ms of a foot's impact is no measure of its
+//! impulse (the instantaneous samples of a walking episode overstate the mean vertical force by
+//! ≈ 6 % of the body weight), a force plate's signal averaged to the motion's rate is.
+
+use std::fmt::Write as _;
+
+use nalgebra::Vector3;
+
+use crate::model::{BodyIndex, JointKind, Model};
+use crate::sim::{SimData, SimPlan};
+
+/// One OpenSim `ExternalForce`: a group of a foot's contact spheres on rigidly joined bodies.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExternalForceGroup {
+    /// The `ExternalForce` name and the prefix of its columns: the foot's force name (`foot_r`), or
+    /// `<foot>_<body>` where the foot has several groups.
+    pub name: String,
+    /// The body it is applied to (OpenSim name).
+    pub body: String,
+    /// Its spheres (indices in [`SimPlan::spheres`]).
+    pub spheres: Vec<usize>,
+}
+
+/// The external forces of a model's feet and the ground plane they act in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroundReactionPlan {
+    /// One per foot and rigid group, in the plan's foot order.
+    pub groups: Vec<ExternalForceGroup>,
+    plane_point: Vector3<f64>,
+    normal: Vector3<f64>,
+}
+
+/// Force (N), centre of pressure (m) and free torque (N·m) of one external force, ground frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GroundReaction {
+    /// Resultant force on the foot.
+    pub force: [f64; 3],
+    /// Centre of pressure on the ground plane.
+    pub point: [f64; 3],
+    /// Free torque (along the plane's normal).
+    pub torque: [f64; 3],
+}
+
+impl GroundReactionPlan {
+    /// The external forces of `plan`'s feet. Fails where the model has no contact sphere or where the
+    /// spheres do not share one ground plane (a point on it and its normal).
+    pub fn new(plan: &SimPlan) -> Result<GroundReactionPlan, String> {
+        let model = &plan.model;
+        let first = plan.spheres.first().ok_or_else(|| {
+            format!(
+                "model `{}`: no contact sphere, so no ground reactions",
+                model.name
+            )
+        })?;
+        let (plane_point, normal) = (
+            Vector3::from(first.half_space.point),
+            Vector3::from(first.half_space.normal),
+        );
+        for sphere in &plan.spheres {
+            let n = Vector3::from(sphere.half_space.normal);
+            let p = Vector3::from(sphere.half_space.point);
+            if (n - normal).norm() > 1e-12 || (p - plane_point).dot(&normal).abs() > 1e-12 {
+                return Err(format!(
+                    "model `{}`: contact sphere `{}` touches another plane than `{}` (ground reactions \
+                     are written for one ground plane)",
+                    model.name, sphere.name, first.name
+                ));
+            }
+        }
+        let mut groups = Vec::new();
+        for (foot_index, foot) in plan.feet.iter().enumerate() {
+            // (rigid root, spheres) in first-appearance order.
+            let mut by_root: Vec<(BodyIndex, Vec<usize>)> = Vec::new();
+            for (i, sphere) in plan.spheres.iter().enumerate() {
+                if sphere.foot != foot_index {
+                    continue;
+                }
+                let root = rigid_root(model, sphere.body);
+                match by_root.iter_mut().find(|(r, _)| *r == root) {
+                    Some((_, spheres)) => spheres.push(i),
+                    None => by_root.push((root, vec![i])),
+                }
+            }
+            let several = by_root.len() > 1;
+            for (_, spheres) in by_root {
+                let bodies: Vec<BodyIndex> =
+                    spheres.iter().map(|&i| plan.spheres[i].body).collect();
+                // The sphere body every other one of the group hangs from (a weld chain has one).
+                let body = *bodies
+                    .iter()
+                    .find(|&&b| bodies.iter().all(|&o| is_ancestor_or_self(model, b, o)))
+                    .unwrap_or(&bodies[0]);
+                let body = model.bodies[body].name.clone();
+                let name = if several {
+                    format!("{foot}_{body}")
+                } else {
+                    foot.clone()
+                };
+                groups.push(ExternalForceGroup {
+                    name,
+                    body,
+                    spheres,
+                });
+            }
+        }
+        Ok(GroundReactionPlan {
+            groups,
+            plane_point,
+            normal,
+        })
+    }
+
+    /// Each group's reaction from the spheres' forces and contact points at one instant
+    /// (`SimData::sphere_forces`).
+    pub fn reactions(&self, sphere_forces: &[(Vector3<f64>, Vector3<f64>)]) -> Vec<GroundReaction> {
+        let moments: Vec<(Vector3<f64>, Vector3<f64>)> = sphere_forces
+            .iter()
+            .map(|(f, p)| (*f, p.cross(f)))
+            .collect();
+        self.mean_reactions(&moments)
+    }
+
+    /// Each group's reaction from the spheres' forces and moments about the ground origin, e.g. their
+    /// means over a control step (`SimData::sphere_step_means`): the mean force at the CoP of the
+    /// mean moment, so that the file's force has the step's impulse and angular impulse.
+    pub fn mean_reactions(
+        &self,
+        forces_and_moments: &[(Vector3<f64>, Vector3<f64>)],
+    ) -> Vec<GroundReaction> {
+        self.groups
+            .iter()
+            .map(|g| {
+                let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
+                for &i in &g.spheres {
+                    let (f, m) = &forces_and_moments[i];
+                    force += f;
+                    moment += m;
+                }
+                // about the plane's point r₀: M − r₀ × F
+                let moment = moment - self.plane_point.cross(&force);
+                self.reaction(&force, &moment)
+            })
+            .collect()
+    }
+
+    /// The reaction of resultant `force` with `moment` about the plane's point (module doc).
+    fn reaction(&self, force: &Vector3<f64>, moment: &Vector3<f64>) -> GroundReaction {
+        let n = &self.normal;
+        let normal_force = n.dot(force);
+        if normal_force.is_nan() || normal_force <= 0.0 {
+            return GroundReaction::default();
+        }
+        let s = n.cross(moment) / normal_force;
+        let tau = n.dot(moment) - n.dot(&s.cross(force));
+        GroundReaction {
+            force: (*force).into(),
+            point: (self.plane_point + s).into(),
+            torque: (tau * n).into(),
+        }
+    }
+
+    /// The column labels after `time`: per group `<name>_ground_force_v{x,y,z}`, `…_p{x,y,z}`,
+    /// `<name>_ground_torque_{x,y,z}`.
+    pub fn columns(&self) -> Vec<String> {
+        let mut columns = Vec::new();
+        for g in &self.groups {
+            for kind in ["force_v", "force_p", "torque_"] {
+                for axis in ["x", "y", "z"] {
+                    columns.push(format!("{}_ground_{kind}{axis}", g.name));
+                }
+            }
+        }
+        columns
+    }
+
+    /// The `ExternalLoads` XML (OpenSim 4 document) for the external-loads file `datafile` (as it will
+    /// be found from the XML's folder: OpenSim resolves it relative to the XML).
+    pub fn external_loads_xml(&self, datafile: &str) -> String {
+        let mut xml = String::from(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n<OpenSimDocument Version=\"40000\">\n\
+             \t<ExternalLoads name=\"externalloads\">\n\t\t<objects>\n",
+        );
+        for g in &self.groups {
+            // Writing into a String cannot fail.
+            let _ = write!(
+                xml,
+                "\t\t\t<ExternalForce name=\"{name}\">\n\
+                 \t\t\t\t<applied_to_body>{body}</applied_to_body>\n\
+                 \t\t\t\t<force_expressed_in_body>ground</force_expressed_in_body>\n\
+                 \t\t\t\t<point_expressed_in_body>ground</point_expressed_in_body>\n\
+                 \t\t\t\t<force_identifier>{name}_ground_force_v</force_identifier>\n\
+                 \t\t\t\t<point_identifier>{name}_ground_force_p</point_identifier>\n\
+                 \t\t\t\t<torque_identifier>{name}_ground_torque_</torque_identifier>\n\
+                 \t\t\t\t<data_source_name>Unassigned</data_source_name>\n\
+                 \t\t\t</ExternalForce>\n",
+                name = xml_escape(&g.name),
+                body = xml_escape(&g.body),
+            );
+        }
+        let _ = write!(
+            xml,
+            "\t\t</objects>\n\t\t<groups />\n\t\t<datafile>{}</datafile>\n\t</ExternalLoads>\n\
+             </OpenSimDocument>\n",
+            xml_escape(datafile)
+        );
+        xml
+    }
+}
+
+/// The body `body` is welded to that is nearest the root (itself if its joint moves).
+fn rigid_root(model: &Model, mut body: BodyIndex) -> BodyIndex {
+    while let Some(joint) = model.joints.iter().find(|j| j.child == body) {
+        let rigid = joint.kind == JointKind::Weld
+            || (!joint.coordinates.is_empty()
+                && joint
+                    .coordinates
+                    .iter()
+                    .all(|&c| model.coordinates[c].locked));
+        if !rigid {
+            break;
+        }
+        body = joint.parent;
+    }
+    body
+}
+
+/// Whether `ancestor` is `body` or on its path to the root.
+fn is_ancestor_or_self(model: &Model, ancestor: BodyIndex, mut body: BodyIndex) -> bool {
+    loop {
+        if body == ancestor {
+            return true;
+        }
+        match model.joints.iter().find(|j| j.child == body) {
+            Some(joint) => body = joint.parent,
+            None => return false,
+        }
+    }
+}
+
+fn xml_escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Collects the ground reactions of one continuous motion and writes them as an OpenSim
+/// external-loads `.mot` (time + [`GroundReactionPlan::columns`]).
+#[derive(Debug, Clone, Default)]
+pub struct GroundReactionRecorder {
+    time: Vec<f64>,
+    values: Vec<f64>,
+}
+
+impl GroundReactionRecorder {
+    /// Appends the reactions at the simulator's current state, at `time`.
+    pub fn push(&mut self, plan: &GroundReactionPlan, time: f64, data: &SimData) {
+        self.push_reactions(time, &plan.reactions(&data.sphere_forces));
+    }
+
+    /// Appends the reactions of the control step just taken, from the spheres' means over it
+    /// (`SimData::sphere_step_means`), at `time` (the step's middle is where a mean belongs).
+    pub fn push_step_mean(&mut self, plan: &GroundReactionPlan, time: f64, data: &SimData) {
+        self.push_reactions(time, &plan.mean_reactions(&data.sphere_step_means));
+    }
+
+    fn push_reactions(&mut self, time: f64, reactions: &[GroundReaction]) {
+        self.time.push(time);
+        for r in reactions {
+            self.values
+                .extend(r.force.iter().chain(&r.point).chain(&r.torque));
+        }
+    }
+
+    /// Rows so far.
+    pub fn len(&self) -> usize {
+        self.time.len()
+    }
+
+    /// Whether no row was pushed.
+    pub fn is_empty(&self) -> bool {
+        self.time.is_empty()
+    }
+
+    /// The `.mot` text (header `name`, `inDegrees=no`).
+    pub fn mot_text(&self, plan: &GroundReactionPlan, name: &str) -> String {
+        let columns = plan.columns();
+        let mut text = String::new();
+        let _ = writeln!(
+            text,
+            "{name}\nversion=1\nnRows={}\nnColumns={}\ninDegrees=no\nendheader",
+            self.time.len(),
+            columns.len() + 1
+        );
+        text.push_str("time");
+        for c in &columns {
+            text.push('\t');
+            text.push_str(c);
+        }
+        text.push('\n');
+        for (row, t) in self.values.chunks(columns.len().max(1)).zip(&self.time) {
+            let _ = write!(text, "{t}");
+            for &v in row {
+                // Shortest round-trip decimal; exponent notation for round-off-sized values
+                // (Display would write 1e-16 with sixteen zeros).
+                if v == 0.0 || v.abs() >= 1e-5 {
+                    let _ = write!(text, "\t{v}");
+                } else {
+                    let _ = write!(text, "\t{v:e}");
+                }
+            }
+            text.push('\n');
+        }
+        text
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Arc;
+
+    use crate::sim::{InitialState, Sim, SimConfig};
+
+    fn thesis_sim() -> Sim {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let model = Model::load(root.join("models/tfa_amputee")).expect("thesis model");
+        Sim::new(Arc::new(model), SimConfig::default()).expect("sim")
+    }
+
+    #[test]
+    fn the_thesis_feet_are_two_external_forces_on_calcn_r_and_foot() {
+        let sim = thesis_sim();
+        let plan = GroundReactionPlan::new(sim.plan()).unwrap();
+        let named: Vec<(&str, &str, usize)> = plan
+            .groups
+            .iter()
+            .map(|g| (g.name.as_str(), g.body.as_str(), g.spheres.len()))
+            .collect();
+        assert_eq!(named, [("foot_r", "calcn_r", 3), ("foot_l", "foot", 3)]);
+        let xml = plan.external_loads_xml("ep_grf.mot");
+        assert!(xml.contains("<applied_to_body>calcn_r</applied_to_body>"));
+        assert!(xml.contains("<force_identifier>foot_l_ground_force_v</force_identifier>"));
+        assert!(xml.contains("<datafile>ep_grf.mot</datafile>"));
+        assert_eq!(plan.columns().len(), 18);
+        assert_eq!(plan.columns()[3], "foot_r_ground_force_px");
+        assert_eq!(plan.columns()[17], "foot_l_ground_torque_z");
+    }
+
+    /// The force at the centre of pressure plus the free torque has the spheres' moment, the point
+    /// lies on the plane and the torque along its normal; a foot in the air reads zeros.
+    #[test]
+    fn the_centre_of_pressure_reproduces_the_moment() {
+        let sim = thesis_sim();
+        let plan = GroundReactionPlan::new(sim.plan()).unwrap();
+        let mut forces = vec![(Vector3::zeros(), Vector3::zeros()); sim.plan().spheres.len()];
+        let right = &plan.groups[0].spheres;
+        let loads = [
+            (
+                Vector3::new(30.0, 400.0, -12.0),
+                Vector3::new(0.1, -0.004, 0.08),
+            ),
+            (
+                Vector3::new(-8.0, 150.0, 5.0),
+                Vector3::new(0.3, -0.002, 0.05),
+            ),
+            (
+                Vector3::new(2.0, 90.0, 20.0),
+                Vector3::new(0.31, -0.001, 0.11),
+            ),
+        ];
+        for (&i, load) in right.iter().zip(loads) {
+            forces[i] = load;
+        }
+        let reactions = plan.reactions(&forces);
+        let r = reactions[0];
+        let (force, point, torque) = (
+            Vector3::from(r.force),
+            Vector3::from(r.point),
+            Vector3::from(r.torque),
+        );
+        let moment: Vector3<f64> = loads.iter().map(|(f, p)| p.cross(f)).sum();
+        let rebuilt = point.cross(&force) + torque;
+        assert!(
+            (rebuilt - moment).norm() < 1e-9 * moment.norm(),
+            "{rebuilt} vs {moment}"
+        );
+        // (the model's ground normal is +Y up to round-off of its half-space orientation)
+        assert!(point.y.abs() < 1e-12, "{point}");
+        assert!(
+            torque.x.abs().max(torque.z.abs()) < 1e-12 * torque.norm().max(1.0),
+            "{torque}"
+        );
+        assert!((0.1..0.31).contains(&point.x), "{point}");
+        assert_eq!(reactions[1], GroundReaction::default());
+    }
+
+    /// Standing at the model's default pose dropped onto the ground: after settling, the two feet
+    /// carry the body weight, each centre of pressure lies under its own foot.
+    #[test]
+    fn a_standing_model_carries_its_weight_under_its_feet() {
+        let mut sim = thesis_sim();
+        let model = sim.plan().model.clone();
+        let mut init = InitialState::default_for(&model);
+        let ty = model.coordinate_index("pelvis_ty").unwrap();
+        init.coordinates[ty] = 0.94;
+        sim.reset(&init).unwrap();
+        let controls = vec![0.05; sim.plan().n_controls()];
+        for _ in 0..30 {
+            sim.step(&controls).unwrap();
+        }
+        let plan = GroundReactionPlan::new(sim.plan()).unwrap();
+        let reactions = plan.reactions(&sim.data().sphere_forces);
+        let vertical: f64 = reactions.iter().map(|r| r.force[1]).sum();
+        let weight = model.total_mass() * 9.80665;
+        assert!(
+            (0.5..2.0).contains(&(vertical / weight)),
+            "{vertical} N vs {weight} N"
+        );
+        for (g, r) in plan.groups.iter().zip(&reactions) {
+            let spheres: Vec<f64> = g
+                .spheres
+                .iter()
+                .map(|&i| {
+                    sim.data()
+                        .kinematics
+                        .pose(sim.plan().spheres[i].body)
+                        .translation
+                        .z
+                })
+                .collect();
+            if r.force[1] > 0.0 {
+                let (lo, hi) = spheres
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| {
+                        (a.min(z), b.max(z))
+                    });
+                assert!(
+                    (lo - 0.1..hi + 0.1).contains(&r.point[2]),
+                    "{}: {:?}",
+                    g.name,
+                    r.point
+                );
+            }
+        }
+    }
+
+    /// The body's linear momentum (kg·m/s, ground) at the simulator's current state.
+    fn momentum(sim: &Sim) -> Vector3<f64> {
+        let data = sim.data();
+        sim.plan()
+            .model
+            .bodies
+            .iter()
+            .enumerate()
+            .map(|(b, body)| {
+                let pose = data.kinematics.pose(b);
+                let com = pose.translation + pose.rotation * Vector3::from(body.mass_center);
+                body.mass * data.body_velocities[b].point_velocity(&pose.translation, &com)
+            })
+            .sum()
+    }
+
+    /// The step means carry the ground's impulse: over half a second of a model dropped on its feet
+    /// under varying excitations, Σ mean force × dt equals the change of the body's momentum minus
+    /// gravity's impulse (Newton), to 0.5 % of m·g·T on every axis (the instantaneous samples: 1.6 %).
+    #[test]
+    fn step_means_carry_the_impulse() {
+        let mut sim = thesis_sim();
+        let model = sim.plan().model.clone();
+        let mut init = InitialState::default_for(&model);
+        init.coordinates[model.coordinate_index("pelvis_ty").unwrap()] = 0.95;
+        sim.reset(&init).unwrap();
+        let plan = GroundReactionPlan::new(sim.plan()).unwrap();
+        let dt = sim.plan().config.control_dt;
+        let start = momentum(&sim);
+        let (mut from_means, mut from_instants) = (Vector3::zeros(), Vector3::zeros());
+        let total = |r: &[GroundReaction]| -> Vector3<f64> {
+            r.iter().map(|g| Vector3::from(g.force)).sum()
+        };
+        let mut last = total(&plan.reactions(&sim.data().sphere_forces));
+        let steps = 50;
+        for k in 0..steps {
+            // A new excitation per step and control: an additive recurrence (golden ratio) in [0, 1).
+            let controls: Vec<f64> = (0..sim.plan().n_controls())
+                .map(|i| ((k * 17 + i) as f64 * 0.618_033_988_749_895).fract())
+                .collect();
+            sim.step(&controls).unwrap();
+            from_means += dt * total(&plan.mean_reactions(&sim.data().sphere_step_means));
+            let now = total(&plan.reactions(&sim.data().sphere_forces));
+            from_instants += 0.5 * dt * (last + now);
+            last = now;
+        }
+        let t = steps as f64 * dt;
+        let gravity = Vector3::from(model.gravity);
+        let newton = momentum(&sim) - start - model.total_mass() * gravity * t;
+        let scale = model.total_mass() * gravity.norm() * t;
+        let error = (from_means - newton).abs().max() / scale;
+        println!(
+            "impulse: Newton {newton:?}, step means {from_means:?} ({:.3} %), instants {from_instants:?} ({:.3} %)",
+            100.0 * error,
+            100.0 * (from_instants - newton).abs().max() / scale
+        );
+        assert!(
+            newton.y > 0.5 * scale,
+            "the feet carry the body: {newton:?}"
+        );
+        assert!(error < 0.005, "{:.3} % of m·g·T", 100.0 * error);
+    }
+}
