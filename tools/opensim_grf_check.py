@@ -11,16 +11,18 @@ Reads a ``tfa record --mot ep.mot --grf ep_grf.mot`` recording of one episode an
 2. writes the instants (the state and OpenSim's reactions there) as ``tests/fixtures/grf/states.csv``,
    the fixture of ``crates/musculo/tests/ground_reactions_opensim.rs`` (tfa's reactions at the same
    states must agree);
-3. runs OpenSim's InverseDynamicsTool on ``ep.mot`` with ``ep_grf.xml`` as its external loads, and
+3. with ``--states``, reads a ``tfa record --states`` file back as OpenSim states
+   (``StatesTrajectory.createFromStatesTable``: every state variable matched by its path);
+4. runs OpenSim's InverseDynamicsTool on ``ep.mot`` with ``ep_grf.xml`` as its external loads, and
    without them, and prints the RMS of the pelvis residuals (``pelvis_t{x,y,z}_force``) of both:
    with the feet's forces applied the mean residual is what tfa's recorded forces and OpenSim's
    differentiated, 6-Hz filtered coordinates disagree on (the RMS is dominated by the impacts the
    filter removes from the coordinates but not from the forces); without them it is the body weight.
 
     tfa record --policy models/policies/complete-opensim --out /tmp/grf/ep.mcap \
-        --mot /tmp/grf/ep.mot --grf /tmp/grf/ep_grf.mot
+        --mot /tmp/grf/ep.mot --grf /tmp/grf/ep_grf.mot --states /tmp/grf/ep_states.sto
     python3 tools/opensim_grf_check.py --mot /tmp/grf/ep.mot --grf /tmp/grf/ep_grf.mot \
-        --recorded-with "tfa record --policy models/policies/complete-opensim ..."     # ~10 s
+        --states /tmp/grf/ep_states.sto --recorded-with "tfa record --policy models/policies/complete-opensim ..."     # ~10 s
 
 Record with OpenSim's own contact loop (``[sim] contact = "simbody"``, e.g. the policy
 ``models/policies/complete-opensim``) so that the fixture's states need no exception for the
@@ -148,11 +150,34 @@ def inverse_dynamics_residuals(osim, model_path: Path, mot: Path, xml: Path | No
     return result
 
 
+def check_states(osim, model_path: Path, path: Path, labels: list[str], rows: list[list[float]]) -> None:
+    """OpenSim reads a ``tfa record --states`` file as a trajectory of full states (every state
+    variable matched by its path), and its coordinates are the ``.mot``'s."""
+    model = osim.Model(str(model_path))
+    model.initSystem()
+    try:
+        trajectory = osim.StatesTrajectory.createFromStatesTable(model, osim.TimeSeriesTable(str(path)))
+    except RuntimeError as err:
+        first = (str(err).strip().splitlines() or ["?"])[0]
+        raise FixtureError(f"{path}: OpenSim does not read it as states: {first}") from None
+    if trajectory.getSize() != len(rows):
+        raise FixtureError(f"{path}: {trajectory.getSize()} states, the .mot has {len(rows)} rows")
+    cs = model.getCoordinateSet()
+    worst = 0.0
+    for k in range(0, len(rows), 50):
+        state = trajectory.get(k)
+        for c, value in zip(labels[1:], rows[k][1:]):
+            if not c.endswith("_speed"):
+                worst = max(worst, abs(cs.get(c).getValue(state) - value))
+    print(f"{path.name}: {trajectory.getSize()} OpenSim states, coordinates as the .mot's to {worst:.1e}")
+
+
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mot", type=Path, required=True, help="tfa record --mot file")
     parser.add_argument("--grf", type=Path, required=True, help="tfa record --grf file")
     parser.add_argument("--every", type=int, default=25, help="compare every k-th instant")
+    parser.add_argument("--states", type=Path, help="tfa record --states file, read back by OpenSim")
     parser.add_argument("--out", type=Path, default=REPO_ROOT / OUT_DIR, help="fixture folder")
     parser.add_argument(
         "--recorded-with", default="", help="the tfa record command, stored in meta.json"
@@ -199,6 +224,8 @@ def main(argv: list[str]) -> int:
             "reactions per foot in tfa's --grf columns",
         },
     )
+    if args.states is not None:
+        check_states(osim, model_path, args.states, labels, rows)
     xml = args.grf.with_suffix(".xml")
     with_loads = inverse_dynamics_residuals(osim, model_path, args.mot, xml)
     without = inverse_dynamics_residuals(osim, model_path, args.mot, None)

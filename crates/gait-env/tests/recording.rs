@@ -21,7 +21,14 @@ fn mcap_and_mot_round_trip() {
     })
     .unwrap();
     let (counts, mots) = recorder
-        .finish(&env, Some(&mot_path), None, Vec::new())
+        .finish(
+            &env,
+            gait_env::record::RecordPaths {
+                mot: Some(&mot_path),
+                ..Default::default()
+            },
+            Vec::new(),
+        )
         .unwrap();
     // One continuous motion per file: `run.0.mot`, `run.1.mot`.
     assert_eq!(mots, [dir.join("run.0.mot"), dir.join("run.1.mot")]);

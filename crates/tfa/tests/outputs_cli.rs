@@ -127,9 +127,10 @@ fn record_failing_on_its_mot_writes_no_mcap() {
     assert!(s.files().is_empty(), "left behind: {:?}", s.files());
 }
 
-/// `record --grf`: per episode, the feet's external loads (`.mot`) with their `ExternalLoads` XML,
-/// as many rows as the episode's coordinates `.mot` (the initial instant, then each step's mean at
-/// its middle), the XML naming its own data file; a `--grf` that is no `.mot` is refused.
+/// `record --grf --states`: per episode, the feet's external loads (`.mot`) with their
+/// `ExternalLoads` XML, as many rows as the episode's coordinates `.mot` (the initial instant, then
+/// each step's mean at its middle), the XML naming its own data file, and the OpenSim states file;
+/// a `--grf` that is no `.mot` is refused.
 #[test]
 fn record_writes_opensim_external_loads() {
     let s = Scratch::new("grf");
@@ -145,6 +146,8 @@ fn record_writes_opensim_external_loads() {
         &s.path("ep.mot"),
         "--grf",
         &s.path("ep_grf.mot"),
+        "--states",
+        &s.path("ep_states.sto"),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let files = s.files();
@@ -156,6 +159,8 @@ fn record_writes_opensim_external_loads() {
         "ep_grf.1.mot",
         "ep_grf.1.xml",
         "ep_grf.mot.config.toml",
+        "ep_states.0.sto",
+        "ep_states.1.sto",
     ] {
         assert!(files.iter().any(|x| x == f), "{f} missing from {files:?}");
     }
@@ -180,6 +185,15 @@ fn record_writes_opensim_external_loads() {
         let vertical: Vec<f64> = loads.iter().map(|r| r[2] + r[11]).collect();
         assert!(vertical.iter().any(|&f| f > 400.0), "{vertical:?}");
         assert!(vertical.iter().all(|&f| f >= 0.0), "{vertical:?}");
+        // Every state variable by its OpenSim path, one row per coordinates row, the same pose.
+        let states = rows(&format!("ep_states.{k}.sto"));
+        assert_eq!(states.len(), motion.len());
+        assert_eq!(states[0].len(), 1 + 66);
+        let last = motion.len() - 1;
+        assert_eq!(states[last][1], motion[last][1]); // pelvis_tilt
+        let text = std::fs::read_to_string(s.path(&format!("ep_states.{k}.sto"))).unwrap();
+        assert!(text.contains("\t/jointset/knee_l/knee_angle_l/value\t"));
+        assert!(text.contains("\t/forceset/ankle_actuator/activation\n"));
         let xml = std::fs::read_to_string(s.path(&format!("ep_grf.{k}.xml"))).unwrap();
         assert!(
             xml.contains(&format!("<datafile>ep_grf.{k}.mot</datafile>")),

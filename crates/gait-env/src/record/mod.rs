@@ -17,6 +17,7 @@ use std::path::Path;
 
 use musculo::motion::Motion;
 use musculo::motion::ground_reactions::{GroundReactionPlan, GroundReactionRecorder};
+use musculo::motion::states::StatesRecorder;
 use serde_json::{Map, Value, json};
 
 use crate::env::{GaitEnv, StepOutcome};
@@ -81,6 +82,8 @@ pub struct Recorder {
     /// The feet's external forces and one external-loads `.mot` per episode
     /// ([`Recorder::with_ground_reactions`]).
     grf: Option<(GroundReactionPlan, Vec<GroundReactionRecorder>)>,
+    /// One OpenSim states file per episode ([`Recorder::with_states`]).
+    states: Option<(StatesRecorder, Vec<StatesRecorder>)>,
     scene: Scene,
     frame: SceneFrame,
     instant: u64,
@@ -101,6 +104,7 @@ impl Recorder {
             mcap: McapRecorder::create(path, config_toml)?,
             mot: with_mot.then(Vec::new),
             grf: None,
+            states: None,
             scene: Scene::new(spec.model()),
             frame: SceneFrame::default(),
             instant: 0,
@@ -114,6 +118,15 @@ impl Recorder {
     pub fn with_ground_reactions(mut self, env: &GaitEnv) -> Result<Recorder, EnvError> {
         let plan = GroundReactionPlan::new(env.spec().plan()).map_err(EnvError::Invalid)?;
         self.grf = Some((plan, Vec::new()));
+        Ok(self)
+    }
+
+    /// Also collects every state variable per instant (coordinates and speeds, muscle activations and
+    /// fibre lengths, actuator activations), written by [`Recorder::finish`] as OpenSim states files
+    /// ([`musculo::motion::states`]).
+    pub fn with_states(mut self, env: &GaitEnv) -> Result<Recorder, EnvError> {
+        let empty = StatesRecorder::new(env.spec().model()).map_err(EnvError::Invalid)?;
+        self.states = Some((empty, Vec::new()));
         Ok(self)
     }
 
@@ -144,6 +157,15 @@ impl Recorder {
                 mot.push(mot.len() as f64 * dt, &data.q, &data.qdot);
             }
         }
+        if let Some((empty, episodes)) = &mut self.states {
+            if episodes.len() <= episode {
+                episodes.resize_with(episode + 1, || empty.clone());
+            }
+            let states = &mut episodes[episode];
+            if finite {
+                states.push(spec.model(), states.len() as f64 * dt, data);
+            }
+        }
         if let Some((plan, episodes)) = &mut self.grf {
             if episodes.len() <= episode {
                 episodes.resize_with(episode + 1, GroundReactionRecorder::default);
@@ -166,16 +188,21 @@ impl Recorder {
     /// Finishes the MCAP file and writes the `.mot` files to `mot_path` if collected — one per
     /// episode, `mot_path` itself for one episode, else [`episode_mot_path`] — and likewise the
     /// external-loads `.mot` files to `grf_path` (if collected, [`Recorder::with_ground_reactions`]),
-    /// each with its `ExternalLoads` XML beside it (the same name with `.xml`), together with
-    /// `others` (the caller's further outputs): all or none ([`atomic_io::commit_all`]). Returns the
-    /// message counts and the files written (coordinates, then external loads and their XML).
+    /// each with its `ExternalLoads` XML beside it (the same name with `.xml`), and the states
+    /// files to `states_path` (if collected, [`Recorder::with_states`]), together with `others` (the
+    /// caller's further outputs): all or none ([`atomic_io::commit_all`]). Returns the message counts
+    /// and the files written (coordinates, external loads and their XML, states).
     pub fn finish(
         self,
         env: &GaitEnv,
-        mot_path: Option<&Path>,
-        grf_path: Option<&Path>,
+        outputs_to: RecordPaths<'_>,
         others: Vec<atomic_io::PendingFile>,
     ) -> Result<(RecordingCounts, Vec<std::path::PathBuf>), EnvError> {
+        let RecordPaths {
+            mot: mot_path,
+            grf: grf_path,
+            states: states_path,
+        } = outputs_to;
         let (mcap, counts) = self.mcap.finish_pending()?;
         let mut outputs = vec![mcap];
         let mut written = Vec::new();
@@ -225,10 +252,35 @@ impl Recorder {
                 written.extend([file, xml_file]);
             }
         }
+        if let (Some((_, episodes)), Some(path)) = (&self.states, states_path) {
+            for (episode, states) in episodes.iter().enumerate() {
+                let file = match episodes.len() {
+                    1 => path.to_path_buf(),
+                    _ => episode_mot_path(path, episode),
+                };
+                let text = states.sto_text(&format!("{} states", env.spec().model().name));
+                outputs.push(atomic_io::PendingFile::with_contents(
+                    &file,
+                    text.as_bytes(),
+                )?);
+                written.push(file);
+            }
+        }
         outputs.extend(others);
         atomic_io::commit_all(outputs)?;
         Ok((counts, written))
     }
+}
+
+/// Where [`Recorder::finish`] writes what was collected (`None`: not written).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RecordPaths<'a> {
+    /// Coordinates (`.mot`).
+    pub mot: Option<&'a Path>,
+    /// The feet's external loads (`.mot`, with its `.xml`).
+    pub grf: Option<&'a Path>,
+    /// Every state variable (`.sto`).
+    pub states: Option<&'a Path>,
 }
 
 /// The `.mot` of episode `episode` of a recording of several episodes to `path`: `ep.mot` →

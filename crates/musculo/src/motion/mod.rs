@@ -20,13 +20,15 @@
 //! columns to model coordinates, and require a column for every unlocked coordinate.
 //!
 //! Submodules: [`playback`] (foot contacts of a motion played kinematically on a model),
-//! [`reference`] (a reference motion made consistent with a model's contacts) and
-//! [`ground_reactions`] (the simulator's foot forces as OpenSim external loads).
+//! [`reference`] (a reference motion made consistent with a model's contacts),
+//! [`ground_reactions`] (the simulator's foot forces as OpenSim external loads) and [`states`]
+//! (OpenSim states files of simulated episodes).
 
 pub mod ground_reactions;
 pub mod playback;
 mod read;
 pub mod reference;
+pub mod states;
 mod write;
 
 use std::path::{Path, PathBuf};

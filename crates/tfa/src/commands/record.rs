@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use gait_env::record::{Recorder, StepsCsv};
+use gait_env::record::{RecordPaths, Recorder, StepsCsv};
 use gait_env::rollout::run_episodes;
 use gait_env::{GaitEnv, ObsLayout};
 
@@ -35,6 +35,10 @@ pub struct RecordArgs {
     /// same name with `.xml`): with `--mot`'s coordinates, what OpenSim's Inverse Dynamics reads.
     #[arg(long)]
     pub grf: Option<PathBuf>,
+    /// Also write every state variable per instant as an OpenSim states file (`.sto`: coordinates and
+    /// speeds, muscle activations and fibre lengths, actuator activations, by their OpenSim 4 paths).
+    #[arg(long)]
+    pub states: Option<PathBuf>,
     /// Also write one CSV row per instant: state, applied controls, reward terms, observation
     /// (columns: `gait_env::record::steps_csv`; `tools/opensim_rollout.py` writes the same).
     #[arg(long)]
@@ -94,6 +98,14 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             grf.display()
         );
         crate::io::refuse_run_file(grf, "--grf")?;
+    }
+    if let Some(states) = &args.states {
+        anyhow::ensure!(
+            states.extension().is_some_and(|e| e == "sto"),
+            "--states {}: expected a .sto file",
+            states.display()
+        );
+        crate::io::refuse_run_file(states, "--states")?;
     }
     if let Some(csv) = &args.csv {
         anyhow::ensure!(
@@ -157,6 +169,9 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     if args.grf.is_some() {
         recorder = recorder.with_ground_reactions(&env)?;
     }
+    if args.states.is_some() {
+        recorder = recorder.with_states(&env)?;
+    }
     let mut steps = args.csv.as_ref().map(|_| StepsCsv::new(&env));
     // How often OpenSim's contact loop would differ from the one simulated (docs/simulator_fidelity.md).
     let mut contact_differs = ContactDifferences::default();
@@ -185,6 +200,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         Some(&args.out),
         args.mot.as_ref(),
         args.grf.as_ref(),
+        args.states.as_ref(),
         args.csv.as_ref(),
     ]
     .into_iter()
@@ -196,7 +212,12 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             config_toml.as_bytes(),
         )?);
     }
-    let (counts, mots) = recorder.finish(&env, args.mot.as_deref(), args.grf.as_deref(), others)?;
+    let paths = RecordPaths {
+        mot: args.mot.as_deref(),
+        grf: args.grf.as_deref(),
+        states: args.states.as_deref(),
+    };
+    let (counts, mots) = recorder.finish(&env, paths, others)?;
     println!(
         "recorded {} episode(s), {} steps: {} ({} scene + {} state messages){}",
         stats.episodes.len(),
