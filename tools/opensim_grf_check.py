@@ -113,7 +113,7 @@ def opensim_reactions(osim, model, state) -> list[float]:
 
 
 def inverse_dynamics_residuals(osim, model_path: Path, mot: Path, xml: Path | None) -> dict:
-    """Mean and RMS of the pelvis translation residuals (N) of OpenSim's InverseDynamicsTool on
+    """Mean and RMS of the pelvis residuals (moments N·m, forces N) of OpenSim's InverseDynamicsTool on
     ``mot`` (muscles, actuators and the model's own contact forces excluded)."""
     with tempfile.TemporaryDirectory() as tmp:
         # The tool keeps a pointer to the model: hold it here, or Python frees it under the tool.
@@ -140,8 +140,9 @@ def inverse_dynamics_residuals(osim, model_path: Path, mot: Path, xml: Path | No
             raise FixtureError(f"InverseDynamicsTool failed on {mot}")
         out_labels, out_rows = read_mot(Path(tmp) / "id.sto")
     result = {}
-    for axis in ("tx", "ty", "tz"):
-        column = out_labels.index(f"pelvis_{axis}_force")
+    for axis in ("tilt", "list", "rotation", "tx", "ty", "tz"):
+        kind = "force" if axis.startswith("t") and len(axis) == 2 else "moment"
+        column = out_labels.index(f"pelvis_{axis}_{kind}")
         values = [r[column] for r in out_rows]
         result[axis] = (
             sum(values) / len(values),
@@ -230,8 +231,11 @@ def main(argv: list[str]) -> int:
     with_loads = inverse_dynamics_residuals(osim, model_path, args.mot, xml)
     without = inverse_dynamics_residuals(osim, model_path, args.mot, None)
     weight = model.getTotalMass(state) * 9.80665
-    print(f"InverseDynamicsTool, pelvis residual force mean / RMS (N; body weight {weight:.1f} N):")
-    for axis in ("tx", "ty", "tz"):
+    print(
+        f"InverseDynamicsTool, pelvis residual mean / RMS (moments N·m, forces N; body weight "
+        f"{weight:.1f} N):"
+    )
+    for axis in ("tilt", "list", "rotation", "tx", "ty", "tz"):
         (m1, r1), (m0, r0) = with_loads[axis], without[axis]
         print(f"  pelvis_{axis}: with {xml.name} {m1:.1f} / {r1:.1f}, without {m0:.1f} / {r0:.1f}")
     return 0

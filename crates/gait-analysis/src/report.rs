@@ -68,6 +68,9 @@ pub struct RunReport {
     /// Complete right and left model cycles Table 4.7 compares
     /// ([`ReportConfig::model_imitation_detection`]; 0 without imitation data).
     pub model_imitation_cycles: [usize; 2],
+    /// Why Table 4.7 is missing although imitation data was given (no model cycles by its event
+    /// detection on one foot); the rest of the report is written.
+    pub model_imitation_error: Option<String>,
     /// Every file written.
     pub files: Vec<PathBuf>,
 }
@@ -131,26 +134,42 @@ pub fn write_run_report(
     write_left_right_table(&[(label, &left_right)], &md, &csv)?;
     files.extend([md, csv]);
     let mut model_imitation_cycles = [0; 2];
+    let mut model_imitation_error = None;
     let model_imitation = match &imitation {
         Some(imit) => {
             let rows = if config.model_imitation_detection == config.detection {
                 model_imitation_cycles = [set.right.len(), set.left.len()];
-                model_vs_imitation(&summary, imit)?
+                Ok(model_vs_imitation(&summary, imit)?)
             } else {
-                let like_imitation = collect_cycles(
+                // A model with GRF cycles on both feet can have none by the kinematic events on one:
+                // then Table 4.7 alone is missing, the rest of the report is written.
+                collect_cycles(
                     records,
                     &config.model_imitation_detection,
                     config.cycles_per_side,
                     CYCLE_POINTS,
-                )?;
-                model_imitation_cycles = [like_imitation.right.len(), like_imitation.left.len()];
-                model_vs_imitation(&summarise(&like_imitation).map_err(table_4_7)?, imit)?
+                )
+                .and_then(|like_imitation| {
+                    model_imitation_cycles =
+                        [like_imitation.right.len(), like_imitation.left.len()];
+                    summarise(&like_imitation)
+                })
+                .map_err(table_4_7)
+                .and_then(|s| model_vs_imitation(&s, imit))
             };
-            let md = out_dir.join("symmetry_model_imitation.md");
-            let csv = out_dir.join("symmetry_model_imitation.csv");
-            write_model_imitation_table(&[(label, &rows)], &md, &csv)?;
-            files.extend([md, csv]);
-            rows
+            match rows {
+                Ok(rows) => {
+                    let md = out_dir.join("symmetry_model_imitation.md");
+                    let csv = out_dir.join("symmetry_model_imitation.csv");
+                    write_model_imitation_table(&[(label, &rows)], &md, &csv)?;
+                    files.extend([md, csv]);
+                    rows
+                }
+                Err(e) => {
+                    model_imitation_error = Some(e.to_string());
+                    Vec::new()
+                }
+            }
         }
         None => Vec::new(),
     };
@@ -228,6 +247,7 @@ pub fn write_run_report(
         left_right,
         model_imitation,
         model_imitation_cycles,
+        model_imitation_error,
         files,
     })
 }

@@ -293,10 +293,10 @@ fn table_4_7_cuts_the_model_like_the_imitation() {
         50,
     )
     .unwrap();
-    let report = |config: &ReportConfig, name: &str| {
+    let report = |record: &EpisodeRecord, config: &ReportConfig, name: &str| {
         write_run_report(
             "lagging forces",
-            std::slice::from_ref(&record),
+            std::slice::from_ref(record),
             Some(&imitation),
             gait.body_mass_kg,
             config,
@@ -304,7 +304,7 @@ fn table_4_7_cuts_the_model_like_the_imitation() {
         )
         .unwrap()
     };
-    let default = report(&ReportConfig::default(), "default");
+    let default = report(&record, &ReportConfig::default(), "default");
     assert_eq!(default.model_imitation.len(), 6);
     assert_eq!(
         default.model_imitation_cycles,
@@ -317,12 +317,25 @@ fn table_4_7_cuts_the_model_like_the_imitation() {
         model_imitation_detection: ReportConfig::default().detection,
         ..ReportConfig::default()
     };
-    let lagged = report(&by_grf, "grf");
+    let lagged = report(&record, &by_grf, "grf");
     let worst = lagged
         .model_imitation
         .iter()
         .map(|r| r.measures.rmse_deg)
         .fold(0.0, f64::max);
     assert!(worst > 3.0, "worst RMSE {worst}°");
+    // Without landmark points there are GRF cycles but no kinematic ones: Table 4.7 alone is
+    // missing, with its reason; Table 4.6 and the figures are written.
+    record.points = None;
+    let without = report(&record, &ReportConfig::default(), "no-points");
+    assert!(without.model_imitation.is_empty());
+    let reason = without.model_imitation_error.as_deref().unwrap();
+    assert!(
+        reason.contains("Table 4.7") && reason.contains("points"),
+        "{reason}"
+    );
+    assert_eq!(without.left_right.len(), 3);
+    assert!(!dir.join("no-points/symmetry_model_imitation.csv").exists());
+    assert!(dir.join("no-points/gait_cycles.png").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -18,8 +18,10 @@
 //!
 //! so that F at the CoP plus the torque has the spheres' resultant moment (Winter, *Biomechanics and
 //! Motor Control of Human Movement*, 4th ed., §5.3; OpenSim's `ExternalForce` reads the point and the
-//! torque in ground). Where the foot carries no normal load (F_n ≤ 0, in swing) force, point and
-//! torque are written as zeros, as OpenSim's GRF examples do.
+//! torque in ground). Where the foot carries no normal load (F_n ≤ 0, in swing) force and torque are
+//! zero and a recording's point stays under the foot (its spheres' centres projected onto the plane):
+//! OpenSim splines the point between rows, and a point at the origin in swing would move part of a
+//! touchdown's force metres away from the foot.
 //!
 //! A recording ([`GroundReactionRecorder`]) writes, after the initial instant, each control step's
 //! *mean* force and moment (`SimData::sphere_step_means`, the trapezoidal rule over the integrator's
@@ -44,6 +46,8 @@ pub struct ExternalForceGroup {
     pub body: String,
     /// Its spheres (indices in [`SimPlan::spheres`]).
     pub spheres: Vec<usize>,
+    /// Its spheres' bodies and centres in their body frames.
+    centres: Vec<(BodyIndex, Vector3<f64>)>,
 }
 
 /// The external forces of a model's feet and the ground plane they act in.
@@ -121,10 +125,15 @@ impl GroundReactionPlan {
                 } else {
                     foot.clone()
                 };
+                let centres = spheres
+                    .iter()
+                    .map(|&i| (plan.spheres[i].body, plan.spheres[i].centre_in_body))
+                    .collect();
                 groups.push(ExternalForceGroup {
                     name,
                     body,
                     spheres,
+                    centres,
                 });
             }
         }
@@ -166,6 +175,42 @@ impl GroundReactionPlan {
                 self.reaction(&force, &moment)
             })
             .collect()
+    }
+
+    /// [`Self::reactions`] at the simulator's current state, the point of an unloaded foot under it
+    /// ([`Self::set_unloaded_points`]): what a recording writes at an instant.
+    pub fn reactions_at(&self, data: &SimData) -> Vec<GroundReaction> {
+        let mut reactions = self.reactions(&data.sphere_forces);
+        self.set_unloaded_points(data, &mut reactions);
+        reactions
+    }
+
+    /// [`Self::mean_reactions`] of the control step just taken (`SimData::sphere_step_means`), the
+    /// point of a foot unloaded over the whole step under it at the step's end.
+    pub fn step_mean_reactions_at(&self, data: &SimData) -> Vec<GroundReaction> {
+        let mut reactions = self.mean_reactions(&data.sphere_step_means);
+        self.set_unloaded_points(data, &mut reactions);
+        reactions
+    }
+
+    /// Gives each group without a normal load (force and torque zero) a point under the foot: the
+    /// mean of its spheres' centres projected onto the ground plane. OpenSim reads the point through
+    /// a spline over the rows, so a point that jumped to the origin in swing would place part of the
+    /// next touchdown's force metres away from the foot; a point that follows the foot does not.
+    pub fn set_unloaded_points(&self, data: &SimData, reactions: &mut [GroundReaction]) {
+        for (g, r) in self.groups.iter().zip(reactions.iter_mut()) {
+            if r.force != [0.0; 3] {
+                continue;
+            }
+            let mean: Vector3<f64> = g
+                .centres
+                .iter()
+                .map(|(body, centre)| data.kinematics.pose(*body).transform_point(centre))
+                .sum::<Vector3<f64>>()
+                / g.centres.len() as f64;
+            let n = &self.normal;
+            r.point = (mean - n.dot(&(mean - self.plane_point)) * n).into();
+        }
     }
 
     /// The reaction of resultant `force` with `moment` about the plane's point (module doc).
@@ -280,13 +325,13 @@ pub struct GroundReactionRecorder {
 impl GroundReactionRecorder {
     /// Appends the reactions at the simulator's current state, at `time`.
     pub fn push(&mut self, plan: &GroundReactionPlan, time: f64, data: &SimData) {
-        self.push_reactions(time, &plan.reactions(&data.sphere_forces));
+        self.push_reactions(time, &plan.reactions_at(data));
     }
 
     /// Appends the reactions of the control step just taken, from the spheres' means over it
     /// (`SimData::sphere_step_means`), at `time` (the step's middle is where a mean belongs).
     pub fn push_step_mean(&mut self, plan: &GroundReactionPlan, time: f64, data: &SimData) {
-        self.push_reactions(time, &plan.mean_reactions(&data.sphere_step_means));
+        self.push_reactions(time, &plan.step_mean_reactions_at(data));
     }
 
     fn push_reactions(&mut self, time: f64, reactions: &[GroundReaction]) {
@@ -418,6 +463,27 @@ mod tests {
         );
         assert!((0.1..0.31).contains(&point.x), "{point}");
         assert_eq!(reactions[1], GroundReaction::default());
+    }
+
+    /// In the air a foot's recorded point follows it on the ground plane (force and torque zero).
+    #[test]
+    fn an_unloaded_foot_keeps_its_point_under_it() {
+        let mut sim = thesis_sim();
+        let model = sim.plan().model.clone();
+        let mut init = InitialState::default_for(&model);
+        init.coordinates[model.coordinate_index("pelvis_ty").unwrap()] = 1.5;
+        init.coordinates[model.coordinate_index("pelvis_tx").unwrap()] = 2.0;
+        sim.reset(&init).unwrap();
+        let plan = GroundReactionPlan::new(sim.plan()).unwrap();
+        for r in plan.reactions_at(sim.data()) {
+            assert_eq!((r.force, r.torque), ([0.0; 3], [0.0; 3]));
+            assert!((1.8..2.3).contains(&r.point[0]), "{:?}", r.point);
+            assert!(
+                r.point[1].abs() < 1e-12 && r.point[2].abs() < 0.2,
+                "{:?}",
+                r.point
+            );
+        }
     }
 
     /// Standing at the model's default pose dropped onto the ground: after settling, the two feet

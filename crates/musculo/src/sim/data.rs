@@ -81,7 +81,9 @@ pub struct SimData {
     /// and the mean of its moment about the ground origin (N·m) — the trapezoidal rule over the
     /// accepted pieces (tfa backend; the forces held over each substep with rapier). Impulse-true where
     /// the instantaneous `sphere_forces` of the step's end are one sample of a force that changes
-    /// within the step (a foot's impact). After a reset or restore: the forces at that state.
+    /// within the step (a foot's impact). After a reset or restore: the forces at that state. (Under
+    /// [`super::StepScheme::Multirate`] the prosthesis's sub-pieces are not sampled, only the body
+    /// pieces: the means are impulse-true for the default dyadic step.)
     pub sphere_step_means: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// The running sums of `sphere_step_means` and the last sample they were taken from.
     pub(crate) step_means_sum: Vec<(Vector3<f64>, Vector3<f64>)>,

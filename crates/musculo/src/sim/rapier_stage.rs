@@ -130,7 +130,6 @@ fn start_half_step(
     data: &mut SimData,
 ) {
     let h = plan.substep();
-    data.add_held_piece_to_step_means(h);
     apply_forces(plan, rapier, world, data);
     world.step();
     world.read_state(&rapier.layout, &mut data.qddot, &mut data.qdot_half);

@@ -708,6 +708,9 @@ fn summary_markdown(
         Some(r) => {
             s += &left_right_markdown(&[(o.label.as_str(), r.left_right.as_slice())]);
             s += "\n";
+            if let Some(e) = &r.model_imitation_error {
+                s += &format!("**Table 4.7 could not be computed**: {e}.\n\n");
+            }
             if !r.model_imitation.is_empty() {
                 s += &format!(
                     "Table 4.7 compares the model's cycles found by the imitation's own event detection \
