@@ -44,7 +44,11 @@ pub fn circular_mean_sd(values: &[f64], period: f64) -> (f64, f64) {
     let mean = sin.atan2(cos) / to_angle;
     // (−2 ln R is −0.0 for R = 1, and `max` may keep the sign of a zero: it would print as "-0".)
     let variance = -2.0 * resultant.min(1.0).ln();
-    let sd = if variance > 0.0 { variance.sqrt() / to_angle } else { 0.0 };
+    let sd = if variance > 0.0 {
+        variance.sqrt() / to_angle
+    } else {
+        0.0
+    };
     (mean, sd)
 }
 
