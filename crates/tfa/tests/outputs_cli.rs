@@ -212,4 +212,24 @@ fn record_writes_opensim_external_loads() {
     ]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--grf") && stderr(&o).contains("expected a .mot file"));
+    // Two outputs naming one file (spelt differently) are refused before anything runs.
+    let same = format!("{}/./ep.mot", s.0.display());
+    let o = tfa(&[
+        "record",
+        "--policy",
+        "zero",
+        "--out",
+        &s.path("twice.mcap"),
+        "--mot",
+        &s.path("ep.mot"),
+        "--grf",
+        &same,
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("the same file as --mot"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!s.0.join("twice.mcap").exists());
 }

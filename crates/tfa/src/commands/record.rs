@@ -72,48 +72,29 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         args.episodes > 0,
         "--episodes 0: expected at least one episode"
     );
-    anyhow::ensure!(
-        args.out.extension().is_some_and(|e| e == "mcap"),
-        "--out {}: expected a .mcap file",
-        args.out.display()
-    );
-    crate::io::refuse_run_file(&args.out, "--out")?;
-    if let Some(mot) = &args.mot {
+    // Every output: its extension, not a run's own file, and no two the same file (checked
+    // before any episode runs).
+    let outputs = [
+        ("--out", Some(&args.out), "mcap"),
+        ("--mot", args.mot.as_ref(), "mot"),
+        ("--grf", args.grf.as_ref(), "mot"),
+        ("--states", args.states.as_ref(), "sto"),
+        ("--csv", args.csv.as_ref(), "csv"),
+    ];
+    let mut seen: Vec<(&str, PathBuf)> = Vec::new();
+    for (flag, path, extension) in outputs {
+        let Some(path) = path else { continue };
         anyhow::ensure!(
-            mot.extension().is_some_and(|e| e == "mot"),
-            "--mot {}: expected a .mot file",
-            mot.display()
+            path.extension().is_some_and(|e| e == extension),
+            "{flag} {}: expected a .{extension} file",
+            path.display()
         );
-        crate::io::refuse_run_file(mot, "--mot")?;
-    }
-    if let Some(grf) = &args.grf {
-        anyhow::ensure!(
-            grf.extension().is_some_and(|e| e == "mot"),
-            "--grf {}: expected a .mot file",
-            grf.display()
-        );
-        anyhow::ensure!(
-            args.mot.as_ref().is_none_or(|m| m != grf),
-            "--grf {}: the same file as --mot",
-            grf.display()
-        );
-        crate::io::refuse_run_file(grf, "--grf")?;
-    }
-    if let Some(states) = &args.states {
-        anyhow::ensure!(
-            states.extension().is_some_and(|e| e == "sto"),
-            "--states {}: expected a .sto file",
-            states.display()
-        );
-        crate::io::refuse_run_file(states, "--states")?;
-    }
-    if let Some(csv) = &args.csv {
-        anyhow::ensure!(
-            csv.extension().is_some_and(|e| e == "csv"),
-            "--csv {}: expected a .csv file",
-            csv.display()
-        );
-        crate::io::refuse_run_file(csv, "--csv")?;
+        crate::io::refuse_run_file(path, flag)?;
+        let absolute = std::path::absolute(path).unwrap_or_else(|_| path.clone());
+        if let Some((other, _)) = seen.iter().find(|(_, p)| *p == absolute) {
+            anyhow::bail!("{flag} {}: the same file as {other}", path.display());
+        }
+        seen.push((flag, absolute));
     }
     let run = match args.policy.as_str() {
         "zero" | "random" => None,
