@@ -40,6 +40,7 @@ from opensim_reference import (
     FixtureError,
     fmt,
     load_imitation_data,
+    read_storage,
     write_csv,
     write_json,
 )
@@ -280,30 +281,15 @@ def read_mot(path: Path, coords: list[str]) -> list[tuple[int, list[dict], list[
     """
     named = re.fullmatch(r".*\.(\d+)\.mot", path.name)
     first_episode = int(named.group(1)) if named else 0
-    if not path.is_file():
-        raise FixtureError(f"{path}: file not found (expected a tfa record --mot file)")
-    lines = path.read_text().split("\n")
-    if "endheader" not in lines:
-        raise FixtureError(f"{path}: no 'endheader' line (expected an OpenSim .mot file)")
-    head = lines.index("endheader")
-    if "inDegrees=no" not in lines[:head]:
+    table = read_storage(path)
+    if "inDegrees=no" not in table.header:
         raise FixtureError(f"{path}: expected 'inDegrees=no' (radians) in the header")
-    labels = lines[head + 1].split("\t")
     for name in coords + [f"{c}_speed" for c in coords]:
-        if name not in labels:
-            raise FixtureError(f"{path}:{head + 2}: missing column '{name}'")
-    col = {label: i for i, label in enumerate(labels)}
+        if name not in table.labels:
+            raise FixtureError(f"{path}:{table.labels_line}: missing column '{name}'")
+    col = {label: i for i, label in enumerate(table.labels)}
     episodes: list[tuple[int, list[dict], list[dict]]] = []
-    for line_no, line in enumerate(lines[head + 2 :], start=head + 3):
-        if not line.strip():
-            continue
-        fields = line.split("\t")
-        if len(fields) != len(labels):
-            raise FixtureError(f"{path}:{line_no}: {len(fields)} fields, expected {len(labels)}")
-        try:
-            numbers = [float(x) for x in fields]
-        except ValueError:
-            raise FixtureError(f"{path}:{line_no}: a field is not a number") from None
+    for numbers in table.rows:
         values = {c: numbers[col[c]] for c in coords}
         speeds = {c: numbers[col[f"{c}_speed"]] for c in coords}
         if not episodes or values["pelvis_tx"] == 0.0:

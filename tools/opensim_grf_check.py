@@ -46,6 +46,7 @@ from opensim_reference import (  # noqa: E402
     fmt,
     import_opensim,
     load_model,
+    read_storage,
     sha256_of,
     write_csv,
     write_json,
@@ -59,22 +60,9 @@ LOWPASS_HZ = 6.0
 
 
 def read_mot(path: Path) -> tuple[list[str], list[list[float]]]:
-    """Column labels and rows of an OpenSim ``.mot`` (header up to ``endheader``)."""
-    lines = path.read_text().splitlines()
-    try:
-        end = next(i for i, line in enumerate(lines) if line.strip() == "endheader")
-    except StopIteration:
-        raise FixtureError(f"{path}: no 'endheader' line") from None
-    labels = lines[end + 1].split()
-    rows = []
-    for k, line in enumerate(lines[end + 2 :], start=end + 3):
-        if not line.strip():
-            continue
-        values = [float(x) for x in line.split()]
-        if len(values) != len(labels):
-            raise FixtureError(f"{path}: line {k}: {len(values)} values, expected {len(labels)}")
-        rows.append(values)
-    return labels, rows
+    """Column labels and rows of an OpenSim ``.mot``/``.sto``."""
+    table = read_storage(path)
+    return table.labels, table.rows
 
 
 def reaction(force: list[float], moment: list[float]) -> list[float]:
@@ -189,8 +177,12 @@ def main(argv: list[str]) -> int:
     model, state = load_model(osim, model_path)
     labels, rows = read_mot(args.mot)
     grf_labels, grf_rows = read_mot(args.grf)
-    if len(grf_rows) != len(rows):
-        raise FixtureError(f"{args.grf}: {len(grf_rows)} rows, {args.mot} has {len(rows)}")
+    # The loads: the initial instant, each step's mean at its middle, the last step's end.
+    if len(grf_rows) != len(rows) + 1 or grf_rows[-1][0] != rows[-1][0]:
+        raise FixtureError(
+            f"{args.grf}: {len(grf_rows)} rows ending at {grf_rows[-1][0] if grf_rows else '-'} s, "
+            f"expected {len(rows) + 1} ending at {rows[-1][0] if rows else '-'} s as {args.mot}"
+        )
     coordinates = [c for c in labels[1:] if not c.endswith("_speed")]
     cs = model.getCoordinateSet()
     header = ["time"] + [x for c in coordinates for x in (c, f"{c}_speed")]

@@ -245,6 +245,45 @@ def apply_frame(model, state, data: ImitationData, row: int) -> None:
             )
 
 
+@dataclass
+class StorageTable:
+    """An OpenSim storage file (``.mot``/``.sto``): header lines, column labels, numeric rows."""
+
+    header: list[str]
+    labels: list[str]
+    labels_line: int
+    """1-based line number of the labels (for messages)."""
+    rows: list[list[float]]
+
+
+def read_storage(path: Path) -> StorageTable:
+    """Read an OpenSim ``.mot``/``.sto`` (header up to ``endheader``, tab-separated labels, one row of
+    numbers per line). Raises FixtureError naming the file and line on a missing file, a missing
+    ``endheader``, a row of the wrong width or a field that is not a number."""
+    if not path.is_file():
+        raise FixtureError(f"{path}: file not found (expected an OpenSim .mot/.sto file)")
+    lines = path.read_text().splitlines()
+    try:
+        end = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")
+    except StopIteration:
+        raise FixtureError(f"{path}: no 'endheader' line (expected an OpenSim .mot/.sto file)") from None
+    if end + 1 >= len(lines):
+        raise FixtureError(f"{path}:{end + 2}: no column labels after 'endheader'")
+    labels = [label.strip() for label in lines[end + 1].split("\t")]
+    rows = []
+    for line_no, line in enumerate(lines[end + 2 :], start=end + 3):
+        if not line.strip():
+            continue
+        fields = line.split()
+        if len(fields) != len(labels):
+            raise FixtureError(f"{path}:{line_no}: {len(fields)} values, expected {len(labels)}")
+        try:
+            rows.append([float(x) for x in fields])
+        except ValueError:
+            raise FixtureError(f"{path}:{line_no}: a field is not a number") from None
+    return StorageTable(header=lines[:end], labels=labels, labels_line=end + 2, rows=rows)
+
+
 def write_csv(path: Path, header: list[str], rows: list[list[str]]) -> None:
     """Write a plain CSV with ``\\n`` line endings."""
     for row in rows:

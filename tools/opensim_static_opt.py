@@ -58,6 +58,7 @@ from opensim_reference import (  # noqa: E402
     fmt,
     import_opensim,
     load_imitation_data,
+    read_storage,
     sha256_of,
     write_csv,
     write_json,
@@ -71,18 +72,6 @@ RESIDUAL_OPTIMAL_FORCE = 1000.0
 PELVIS = ["pelvis_tilt", "pelvis_list", "pelvis_rotation", "pelvis_tx", "pelvis_ty", "pelvis_tz"]
 CONVERGENCE = 1e-8
 MAX_ITERATIONS = 1000
-
-
-def read_sto(path: Path) -> tuple[list[str], list[list[float]]]:
-    """Read an OpenSim .sto/.mot: (labels, rows)."""
-    lines = path.read_text().splitlines()
-    try:
-        end = next(i for i, l in enumerate(lines) if l.strip().lower() == "endheader")
-    except StopIteration:
-        raise FixtureError(f"{path}: no 'endheader' line") from None
-    labels = lines[end + 1].split("\t")
-    rows = [[float(x) for x in l.split()] for l in lines[end + 2 :] if l.strip()]
-    return [l.strip() for l in labels], rows
 
 
 def main() -> int:
@@ -154,7 +143,8 @@ def main() -> int:
         tool.printToXML(str(setup))
         tool = osim.AnalyzeTool(str(setup))
         tool.run()
-        labels, rows = read_sto(tmp / "so_StaticOptimization_activation.sto")
+        so = read_storage(tmp / "so_StaticOptimization_activation.sto")
+        labels, rows = so.labels, so.rows
 
         idt = osim.InverseDynamicsTool()
         idt.setName("id")
@@ -171,7 +161,8 @@ def main() -> int:
         id_setup = tmp / "id_setup.xml"
         idt.printToXML(str(id_setup))
         osim.InverseDynamicsTool(str(id_setup)).run()
-        id_labels, id_rows = read_sto(tmp / "id.sto")
+        inverse = read_storage(tmp / "id.sto")
+        id_labels, id_rows = inverse.labels, inverse.rows
     wall = time.time() - t0
 
     if len(rows) != data.num_frames:

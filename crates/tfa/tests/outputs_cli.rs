@@ -128,8 +128,9 @@ fn record_failing_on_its_mot_writes_no_mcap() {
 }
 
 /// `record --grf --states`: per episode, the feet's external loads (`.mot`) with their
-/// `ExternalLoads` XML, as many rows as the episode's coordinates `.mot` (the initial instant, then
-/// each step's mean at its middle), the XML naming its own data file, and the OpenSim states file;
+/// `ExternalLoads` XML spanning the episode's coordinates `.mot` (the initial instant, each step's
+/// mean at its middle, the last step's end), the XML naming its own data file, and the OpenSim
+/// states file;
 /// a `--grf` that is no `.mot` is refused.
 #[test]
 fn record_writes_opensim_external_loads() {
@@ -177,10 +178,15 @@ fn record_writes_opensim_external_loads() {
             rows(&format!("ep.{k}.mot")),
             rows(&format!("ep_grf.{k}.mot")),
         );
-        assert_eq!(motion.len(), loads.len());
+        assert_eq!(loads.len(), motion.len() + 1);
         assert_eq!(loads[0].len(), 19);
         assert_eq!((loads[0][0], loads[1][0]), (0.0, 0.005));
         assert!((loads[2][0] - 0.015).abs() < 1e-12);
+        let (end, last) = (motion[motion.len() - 1][0], loads[loads.len() - 1][0]);
+        assert!(
+            (end - last).abs() < 1e-12,
+            "loads end at {last}, motion at {end}"
+        );
         // The feet carry the body at some point (the weight is 661 N) and never pull on it.
         let vertical: Vec<f64> = loads.iter().map(|r| r[2] + r[11]).collect();
         assert!(vertical.iter().any(|&f| f > 400.0), "{vertical:?}");

@@ -172,12 +172,11 @@ impl Recorder {
             }
             let grf = &mut episodes[episode];
             if finite {
-                // The initial instant, then each step's means at its middle (ground_reactions).
+                // The initial instant, then each step's means at its middle and the last step's
+                // end (ground_reactions).
                 match (grf.is_empty(), outcome) {
                     (true, _) | (_, None) => grf.push(plan, 0.0, data),
-                    (false, Some(_)) => {
-                        grf.push_step_mean(plan, (grf.len() as f64 - 0.5) * dt, data)
-                    }
+                    (false, Some(_)) => grf.push_step(plan, grf.len() as f64 * dt, dt, data),
                 }
             }
         }

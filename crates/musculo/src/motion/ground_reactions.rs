@@ -27,7 +27,9 @@
 //! *mean* force and moment (`SimData::sphere_step_means`, the trapezoidal rule over the integrator's
 //! pieces) at the step's middle: one sample per 10 ms of a foot's impact is no measure of its
 //! impulse (the instantaneous samples of a walking episode overstate the mean vertical force by
-//! ≈ 6 % of the body weight), a force plate's signal averaged to the motion's rate is.
+//! ≈ 6 % of the body weight), a force plate's signal averaged to the motion's rate is. The last row is
+//! the instantaneous reactions at the last control step's end, so the loads span the coordinates'
+//! whole time range (OpenSim's tools read the loads at every time of the motion).
 
 use std::fmt::Write as _;
 
@@ -307,6 +309,14 @@ fn is_ancestor_or_self(model: &Model, ancestor: BodyIndex, mut body: BodyIndex) 
     }
 }
 
+/// A recording row's values: each group's force, point and torque.
+fn row_values(reactions: &[GroundReaction]) -> Vec<f64> {
+    reactions
+        .iter()
+        .flat_map(|r| r.force.iter().chain(&r.point).chain(&r.torque).copied())
+        .collect()
+}
+
 fn xml_escape(text: &str) -> String {
     text.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -320,6 +330,9 @@ fn xml_escape(text: &str) -> String {
 pub struct GroundReactionRecorder {
     time: Vec<f64>,
     values: Vec<f64>,
+    /// The instantaneous reactions at the end of the last step ([`Self::push_step`]): the closing
+    /// row, replaced by each further step's.
+    closing: Option<(f64, Vec<f64>)>,
 }
 
 impl GroundReactionRecorder {
@@ -328,21 +341,20 @@ impl GroundReactionRecorder {
         self.push_reactions(time, &plan.reactions_at(data));
     }
 
-    /// Appends the reactions of the control step just taken, from the spheres' means over it
-    /// (`SimData::sphere_step_means`), at `time` (the step's middle is where a mean belongs).
-    pub fn push_step_mean(&mut self, plan: &GroundReactionPlan, time: f64, data: &SimData) {
-        self.push_reactions(time, &plan.step_mean_reactions_at(data));
+    /// Appends the reactions of the control step of length `dt` just taken, which ended at `end`:
+    /// the spheres' means over it (`SimData::sphere_step_means`) at its middle, `end − dt/2` (where
+    /// a mean belongs), and the reactions at the current state as the closing row at `end`.
+    pub fn push_step(&mut self, plan: &GroundReactionPlan, end: f64, dt: f64, data: &SimData) {
+        self.push_reactions(end - 0.5 * dt, &plan.step_mean_reactions_at(data));
+        self.closing = Some((end, row_values(&plan.reactions_at(data))));
     }
 
     fn push_reactions(&mut self, time: f64, reactions: &[GroundReaction]) {
         self.time.push(time);
-        for r in reactions {
-            self.values
-                .extend(r.force.iter().chain(&r.point).chain(&r.torque));
-        }
+        self.values.extend(row_values(reactions));
     }
 
-    /// Rows so far.
+    /// Rows so far before the closing one: the initial instant and one per step.
     pub fn len(&self) -> usize {
         self.time.len()
     }
@@ -355,11 +367,18 @@ impl GroundReactionRecorder {
     /// The `.mot` text (header `name`, `inDegrees=no`).
     pub fn mot_text(&self, plan: &GroundReactionPlan, name: &str) -> String {
         let columns = plan.columns();
+        let closing = self.closing.iter().map(|(t, row)| (t, row.as_slice()));
+        let rows: Vec<(&f64, &[f64])> = self
+            .time
+            .iter()
+            .zip(self.values.chunks(columns.len().max(1)))
+            .chain(closing)
+            .collect();
         let mut text = String::new();
         let _ = writeln!(
             text,
             "{name}\nversion=1\nnRows={}\nnColumns={}\ninDegrees=no\nendheader",
-            self.time.len(),
+            rows.len(),
             columns.len() + 1
         );
         text.push_str("time");
@@ -368,7 +387,7 @@ impl GroundReactionRecorder {
             text.push_str(c);
         }
         text.push('\n');
-        for (row, t) in self.values.chunks(columns.len().max(1)).zip(&self.time) {
+        for (t, row) in rows {
             let _ = write!(text, "{t}");
             for &v in row {
                 // Shortest round-trip decimal; exponent notation for round-off-sized values
@@ -396,6 +415,18 @@ mod tests {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         let model = Model::load(root.join("models/tfa_amputee")).expect("thesis model");
         Sim::new(Arc::new(model), SimConfig::default()).expect("sim")
+    }
+
+    /// The thesis model reset to its default pose with the named coordinates set.
+    fn sim_at(coordinates: &[(&str, f64)]) -> Sim {
+        let mut sim = thesis_sim();
+        let model = sim.plan().model.clone();
+        let mut init = InitialState::default_for(&model);
+        for &(name, value) in coordinates {
+            init.coordinates[model.coordinate_index(name).unwrap()] = value;
+        }
+        sim.reset(&init).unwrap();
+        sim
     }
 
     #[test]
@@ -468,12 +499,7 @@ mod tests {
     /// In the air a foot's recorded point follows it on the ground plane (force and torque zero).
     #[test]
     fn an_unloaded_foot_keeps_its_point_under_it() {
-        let mut sim = thesis_sim();
-        let model = sim.plan().model.clone();
-        let mut init = InitialState::default_for(&model);
-        init.coordinates[model.coordinate_index("pelvis_ty").unwrap()] = 1.5;
-        init.coordinates[model.coordinate_index("pelvis_tx").unwrap()] = 2.0;
-        sim.reset(&init).unwrap();
+        let sim = sim_at(&[("pelvis_ty", 1.5), ("pelvis_tx", 2.0)]);
         let plan = GroundReactionPlan::new(sim.plan()).unwrap();
         for r in plan.reactions_at(sim.data()) {
             assert_eq!((r.force, r.torque), ([0.0; 3], [0.0; 3]));
@@ -490,12 +516,8 @@ mod tests {
     /// carry the body weight, each centre of pressure lies under its own foot.
     #[test]
     fn a_standing_model_carries_its_weight_under_its_feet() {
-        let mut sim = thesis_sim();
+        let mut sim = sim_at(&[("pelvis_ty", 0.94)]);
         let model = sim.plan().model.clone();
-        let mut init = InitialState::default_for(&model);
-        let ty = model.coordinate_index("pelvis_ty").unwrap();
-        init.coordinates[ty] = 0.94;
-        sim.reset(&init).unwrap();
         let controls = vec![0.05; sim.plan().n_controls()];
         for _ in 0..30 {
             sim.step(&controls).unwrap();
@@ -557,11 +579,34 @@ mod tests {
     /// gravity's impulse (Newton), to 0.5 % of m·g·T on every axis (the instantaneous samples: 1.6 %).
     #[test]
     fn step_means_carry_the_impulse() {
-        let mut sim = thesis_sim();
-        let model = sim.plan().model.clone();
+        let sim = sim_at(&[("pelvis_ty", 0.95)]);
+        assert_step_means_carry_the_impulse(sim);
+    }
+
+    /// The same under the multirate step. Its means sample the body pieces only: the prosthesis
+    /// sub-pieces refine the prosthesis one way (the body keeps its piece's end state), so the body's
+    /// momentum follows the body pieces' forces (sampling the sub-pieces instead: 0.044 % against
+    /// 0.025 % here).
+    #[test]
+    fn multirate_step_means_carry_the_impulse() {
+        let model = thesis_sim().plan().model.clone();
+        let config = SimConfig {
+            step: crate::sim::StepScheme::Multirate,
+            ..SimConfig::default()
+        };
+        let mut sim = Sim::new(model.clone(), config).expect("sim");
         let mut init = InitialState::default_for(&model);
         init.coordinates[model.coordinate_index("pelvis_ty").unwrap()] = 0.95;
         sim.reset(&init).unwrap();
+        let sim = assert_step_means_carry_the_impulse(sim);
+        assert!(
+            sim.data().fast_pieces_evaluated > 0,
+            "no prosthesis sub-piece"
+        );
+    }
+
+    fn assert_step_means_carry_the_impulse(mut sim: Sim) -> Sim {
+        let model = sim.plan().model.clone();
         let plan = GroundReactionPlan::new(sim.plan()).unwrap();
         let dt = sim.plan().config.control_dt;
         let start = momentum(&sim);
@@ -597,5 +642,46 @@ mod tests {
             "the feet carry the body: {newton:?}"
         );
         assert!(error < 0.005, "{:.3} % of m·g·T", 100.0 * error);
+        sim
+    }
+    /// A recording's rows: the initial instant, each step's means at its middle, and the closing
+    /// instant at the last step's end, so the loads span the coordinates' time range.
+    #[test]
+    fn a_recording_spans_the_motion() {
+        let mut sim = sim_at(&[("pelvis_ty", 0.95)]);
+        let plan = GroundReactionPlan::new(sim.plan()).unwrap();
+        let dt = sim.plan().config.control_dt;
+        let mut recorder = GroundReactionRecorder::default();
+        recorder.push(&plan, 0.0, sim.data());
+        let controls = vec![0.05; sim.plan().n_controls()];
+        let mut means = Vec::new();
+        for k in 1..=3 {
+            sim.step(&controls).unwrap();
+            recorder.push_step(&plan, k as f64 * dt, dt, sim.data());
+            means.push(row_values(&plan.step_mean_reactions_at(sim.data())));
+        }
+        assert_eq!(recorder.len(), 4);
+        let text = recorder.mot_text(&plan, "test");
+        assert!(text.contains("nRows=5\n"), "{text}");
+        let rows: Vec<Vec<f64>> = text
+            .split("endheader\n")
+            .nth(1)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split('\t').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+        let expected = [0.0, 0.5 * dt, 1.5 * dt, 2.5 * dt, 3.0 * dt];
+        assert!(
+            times
+                .iter()
+                .zip(expected)
+                .all(|(t, e)| (t - e).abs() < 1e-12),
+            "{times:?}"
+        );
+        assert_eq!(rows[3][1..], means[2][..]);
+        assert_eq!(rows[4][1..], row_values(&plan.reactions_at(sim.data()))[..]);
+        assert!(rows[4][2] > 0.0 || rows[4][11] > 0.0, "the feet are loaded");
     }
 }

@@ -82,8 +82,9 @@ pub struct SimData {
     /// accepted pieces (tfa backend; the forces held over each substep with rapier). Impulse-true where
     /// the instantaneous `sphere_forces` of the step's end are one sample of a force that changes
     /// within the step (a foot's impact). After a reset or restore: the forces at that state. (Under
-    /// [`super::StepScheme::Multirate`] the prosthesis's sub-pieces are not sampled, only the body
-    /// pieces: the means are impulse-true for the default dyadic step.)
+    /// [`super::StepScheme::Multirate`] the body pieces are sampled, not the prosthesis's sub-pieces:
+    /// those refine the prosthesis one way and the body moves by its pieces' forces; the means carry
+    /// the body's impulse there too, `multirate_step_means_carry_the_impulse`.)
     pub sphere_step_means: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// The running sums of `sphere_step_means` and the last sample they were taken from.
     pub(crate) step_means_sum: Vec<(Vector3<f64>, Vector3<f64>)>,
