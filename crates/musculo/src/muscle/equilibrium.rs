@@ -290,8 +290,11 @@ pub fn initial_fibre_equilibrium(
 }
 
 /// Convergence tolerance of [`integrate_fibre_implicit`] on the backward-Euler residual, relative to
-/// the optimal fibre length (dimensionless).
-pub const FIBRE_STEP_TOLERANCE: f64 = 1e-12;
+/// the optimal fibre length (dimensionless): 10⁻¹⁰ m on a 0.1-m fibre, five orders below the step's
+/// own accepted local error (`SimConfig::step_tolerance`, 10⁻⁴) and below the fibre-length
+/// tolerances of the OpenSim fixtures. Measured (`examples/step_cost`, 5-category controls): 2.31
+/// residual evaluations per solve, against 2.82 at 10⁻¹² (its value until session 16).
+pub const FIBRE_STEP_TOLERANCE: f64 = 1e-9;
 
 /// Iteration cap of [`integrate_fibre_implicit`]'s safeguarded Newton (each failed Newton step
 /// bisects the bracket, so 200 iterations shrink any bracket below f64 resolution).
@@ -590,8 +593,12 @@ mod tests {
                         assert!(l1.is_finite() && l1 >= m.minimum_fiber_length());
                         let o = muscle_outputs(&m, a, l1, lmt, 0.0);
                         let r = l1 - l.max(m.minimum_fiber_length()) - h * o.fibre_velocity;
+                        let tol = FIBRE_STEP_TOLERANCE * m.params.optimal_fiber_length;
                         if l1 > m.minimum_fiber_length() {
-                            assert!(r.abs() < 1e-11, "a {a} l {l} lmt {lmt} h {h}: residual {r}");
+                            assert!(
+                                r.abs() <= tol + 1e-15,
+                                "a {a} l {l} lmt {lmt} h {h}: residual {r}"
+                            );
                         }
                     }
                 }
