@@ -769,10 +769,10 @@ fn validate_rejects_broken_models() {
         m,
         &[
             "muscles[0] (abd_r).params.deactivation_time_constant",
-            "not > 0",
+            "0 (expected > 0 s)",
         ],
     );
-    // Ranges only the muscle model knows (Thelen2003Muscle's) are checked here too.
+    // The muscle model's ranges (Thelen2003Muscle's) name the field too.
     let mut m = good.clone();
     m.muscles[0].params.minimum_activation = 0.001;
     check(

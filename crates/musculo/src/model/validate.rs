@@ -298,87 +298,24 @@ impl Model {
         for (i, m) in self.muscles.iter().enumerate() {
             let f = format!("muscles[{i}] ({})", m.name);
             let p = &m.params;
-            positive(
-                format!("{f}.params.max_isometric_force"),
-                p.max_isometric_force,
-            )?;
-            positive(
-                format!("{f}.params.optimal_fiber_length"),
-                p.optimal_fiber_length,
-            )?;
-            positive(
-                format!("{f}.params.tendon_slack_length"),
-                p.tendon_slack_length,
-            )?;
-            positive(
-                format!("{f}.params.max_contraction_velocity"),
-                p.max_contraction_velocity,
-            )?;
-            positive(
-                format!("{f}.params.activation_time_constant"),
-                p.activation_time_constant,
-            )?;
-            positive(
-                format!("{f}.params.deactivation_time_constant"),
-                p.deactivation_time_constant,
-            )?;
-            positive(
-                format!("{f}.params.fmax_tendon_strain"),
-                p.fmax_tendon_strain,
-            )?;
-            positive(
-                format!("{f}.params.fmax_muscle_strain"),
-                p.fmax_muscle_strain,
-            )?;
-            positive(format!("{f}.params.kshape_active"), p.kshape_active)?;
-            positive(format!("{f}.params.kshape_passive"), p.kshape_passive)?;
-            positive(format!("{f}.params.af"), p.af)?;
-            positive(
-                format!("{f}.params.maximum_pennation_angle"),
-                p.maximum_pennation_angle,
-            )?;
-            if p.flen.is_nan() || p.flen <= 1.0 {
-                return Err(invalid(
-                    format!("{f}.params.flen"),
-                    format!("{} is not > 1", p.flen),
-                ));
-            }
-            if !(p.pennation_angle_at_optimal >= 0.0
-                && p.pennation_angle_at_optimal < std::f64::consts::FRAC_PI_2)
-            {
-                return Err(invalid(
-                    format!("{f}.params.pennation_angle_at_optimal"),
-                    "expected 0 <= angle < pi/2",
-                ));
-            }
-            if !(p.minimum_activation >= 0.0 && p.minimum_activation < 1.0) {
-                return Err(invalid(
-                    format!("{f}.params.minimum_activation"),
-                    "expected 0 <= value < 1",
-                ));
-            }
-            finite(
-                &f,
-                "params",
-                &[
-                    p.fv_linear_extrap_threshold,
-                    p.default_activation,
-                    m.min_control,
-                    m.max_control,
-                ],
-            )?;
-            ordered(
-                format!("{f}.min_control/max_control"),
-                m.min_control,
-                m.max_control,
-            )?;
-            // The simulator's own checks (OpenSim's ranges) here, where the file is named.
+            // Every property's range is the muscle model's own (OpenSim Thelen2003Muscle's, plus
+            // finiteness): checked once, in `ThelenMuscle::new`, and reported here with the field.
             if let Err(e) = crate::muscle::ThelenMuscle::new(*p) {
                 return Err(invalid(
                     format!("{f}.params.{}", e.field),
                     format!("{} (expected {})", e.value, e.expected),
                 ));
             }
+            finite(
+                &f,
+                "min_control, max_control",
+                &[m.min_control, m.max_control],
+            )?;
+            ordered(
+                format!("{f}.min_control/max_control"),
+                m.min_control,
+                m.max_control,
+            )?;
             if m.path.len() < 2 {
                 return Err(invalid(
                     format!("{f}.path"),
