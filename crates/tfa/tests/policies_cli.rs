@@ -43,49 +43,49 @@ fn walks_from_frame_zero(name: &str, obs: &str) {
 }
 
 /// The README's 50-episode mean is above 900 steps; 4 episodes of a policy that stopped walking (the
-/// six-lever policy before fine-tuning: 159 ± 8 from the old reference's frame 0) stay far below 500.
+/// six-lever policy before fine-tuning, from the old reference's frame 0) stay far below 500.
 #[test]
 fn committed_complete_policy_walks_from_frame_zero() {
     walks_from_frame_zero("complete", "complete");
 }
 
-/// The reduced-observation policy (no muscle data in its observation; its README: 941 ± 230 over 50
-/// episodes).
+/// The reduced-observation policy (no muscle data in its observation; 50-episode figures in its
+/// README).
 #[test]
 fn committed_reduced_policy_walks_from_frame_zero() {
     walks_from_frame_zero("reduced", "reduced");
 }
 
-/// The augmented-observation policy (the reduced 46 values + the committed muscle predictor's 45; its
-/// README: 962 ± 196 over 50 episodes).
+/// The augmented-observation policy (the reduced 46 values + the committed muscle predictor's 45;
+/// 50-episode figures in its README).
 #[test]
 fn committed_augmented_policy_walks_from_frame_zero() {
     walks_from_frame_zero("augmented", "augmented");
 }
 
-/// The complete policy fine-tuned in OpenSim's contact loop (its README: 939 ± 225 over 50 episodes
-/// in that loop, as it is evaluated by default; 992 ± 181 in tfa's per-sphere contact).
+/// The complete policy fine-tuned in OpenSim's contact loop (evaluated in that loop by default; its
+/// README gives the 50-episode figures in both contact loops).
 #[test]
 fn committed_opensim_contact_policy_walks_from_frame_zero() {
     walks_from_frame_zero("complete-opensim", "complete");
 }
 
-/// The complete policy fine-tuned on the reference's contact timing (lever 9; its README: 1031 ± 99
-/// over 50 episodes, step imbalance 9.3 %).
+/// The complete policy fine-tuned on the reference's contact timing (lever 9; 50-episode figures in
+/// its README).
 #[test]
 fn committed_contact_timing_policy_walks_from_frame_zero() {
     walks_from_frame_zero("complete-contact", "complete");
 }
 
-/// The reduced policy with the walking configuration's third stage (contact timing; its README:
-/// 1033.7 ± 91.6 over 50 episodes).
+/// The reduced policy with the walking configuration's third stage (contact timing; 50-episode
+/// figures in its README).
 #[test]
 fn committed_reduced_contact_timing_policy_walks_from_frame_zero() {
     walks_from_frame_zero("reduced-contact", "reduced");
 }
 
-/// The augmented policy with the walking configuration's third stage (contact timing; its README:
-/// 1018.9 ± 113.6 over 50 episodes).
+/// The augmented policy with the walking configuration's third stage (contact timing; 50-episode
+/// figures in its README).
 #[test]
 fn committed_augmented_contact_timing_policy_walks_from_frame_zero() {
     walks_from_frame_zero("augmented-contact", "augmented");

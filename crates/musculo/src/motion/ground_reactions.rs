@@ -310,11 +310,20 @@ fn is_ancestor_or_self(model: &Model, ancestor: BodyIndex, mut body: BodyIndex) 
 }
 
 /// A recording row's values: each group's force, point and torque.
+#[cfg(test)]
 fn row_values(reactions: &[GroundReaction]) -> Vec<f64> {
-    reactions
-        .iter()
-        .flat_map(|r| r.force.iter().chain(&r.point).chain(&r.torque).copied())
-        .collect()
+    let mut row = Vec::new();
+    extend_row(&mut row, reactions);
+    row
+}
+
+/// Appends a recording row's values (each group's force, point and torque) to `row`.
+fn extend_row(row: &mut Vec<f64>, reactions: &[GroundReaction]) {
+    row.extend(
+        reactions
+            .iter()
+            .flat_map(|r| r.force.iter().chain(&r.point).chain(&r.torque).copied()),
+    );
 }
 
 fn xml_escape(text: &str) -> String {
@@ -330,9 +339,10 @@ fn xml_escape(text: &str) -> String {
 pub struct GroundReactionRecorder {
     time: Vec<f64>,
     values: Vec<f64>,
-    /// The instantaneous reactions at the end of the last step ([`Self::push_step`]): the closing
-    /// row, replaced by each further step's.
-    closing: Option<(f64, Vec<f64>)>,
+    /// The time of the closing row: the end of the last step ([`Self::push_step`]).
+    closing_time: Option<f64>,
+    /// The instantaneous reactions at that time, overwritten in place by each further step.
+    closing_values: Vec<f64>,
 }
 
 impl GroundReactionRecorder {
@@ -346,12 +356,14 @@ impl GroundReactionRecorder {
     /// a mean belongs), and the reactions at the current state as the closing row at `end`.
     pub fn push_step(&mut self, plan: &GroundReactionPlan, end: f64, dt: f64, data: &SimData) {
         self.push_reactions(end - 0.5 * dt, &plan.step_mean_reactions_at(data));
-        self.closing = Some((end, row_values(&plan.reactions_at(data))));
+        self.closing_time = Some(end);
+        self.closing_values.clear();
+        extend_row(&mut self.closing_values, &plan.reactions_at(data));
     }
 
     fn push_reactions(&mut self, time: f64, reactions: &[GroundReaction]) {
         self.time.push(time);
-        self.values.extend(row_values(reactions));
+        extend_row(&mut self.values, reactions);
     }
 
     /// Rows so far before the closing one: the initial instant and one per step.
@@ -367,7 +379,10 @@ impl GroundReactionRecorder {
     /// The `.mot` text (header `name`, `inDegrees=no`).
     pub fn mot_text(&self, plan: &GroundReactionPlan, name: &str) -> String {
         let columns = plan.columns();
-        let closing = self.closing.iter().map(|(t, row)| (t, row.as_slice()));
+        let closing = self
+            .closing_time
+            .as_ref()
+            .map(|t| (t, self.closing_values.as_slice()));
         let rows: Vec<(&f64, &[f64])> = self
             .time
             .iter()
