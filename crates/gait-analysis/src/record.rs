@@ -217,6 +217,35 @@ impl EpisodeRecord {
         self.time.len()
     }
 
+    /// The vertical GRF per foot that the contact series hold: at each sample, the sum of the normal
+    /// forces of the foot's spheres (on a horizontal ground plane the normal force is the vertical
+    /// one). For imitation data played on the model kinematically (the Hertz force each sphere's
+    /// penetration holds) this lets its steps be found by the same force events as a simulated
+    /// episode's. `None` without contact series, when a foot has no sphere, or when a series does
+    /// not have one sample per `time` entry.
+    pub fn grf_from_contacts(&self) -> Option<VerticalGrf> {
+        let contacts = self.contacts.as_ref()?;
+        let n = self.time.len();
+        let foot = |side: Side| -> Option<Vec<f64>> {
+            let mut total = vec![0.0; n];
+            let mut spheres = 0;
+            for c in contacts.iter().filter(|c| c.side == side) {
+                if c.normal_force.len() != n {
+                    return None;
+                }
+                for (t, f) in total.iter_mut().zip(&c.normal_force) {
+                    *t += f;
+                }
+                spheres += 1;
+            }
+            (spheres > 0).then_some(total)
+        };
+        Some(VerticalGrf {
+            right: foot(Side::Right)?,
+            left: foot(Side::Left)?,
+        })
+    }
+
     /// True when the record holds no step.
     pub fn is_empty(&self) -> bool {
         self.time.is_empty()
@@ -365,6 +394,37 @@ mod tests {
             left: leg,
             ..Default::default()
         }
+    }
+
+    fn sphere(name: &str, side: Side, normal_force: Vec<f64>) -> ContactSeries {
+        ContactSeries {
+            name: name.into(),
+            side,
+            slip_speed: vec![0.0; normal_force.len()],
+            normal_force,
+        }
+    }
+
+    #[test]
+    fn contact_series_sum_to_each_foots_vertical_force() {
+        let mut r = minimal();
+        assert_eq!(r.grf_from_contacts(), None);
+        r.contacts = Some(vec![
+            sphere("heel_r", Side::Right, vec![0.0, 100.0, 300.0]),
+            sphere("toe_r", Side::Right, vec![5.0, 50.0, 0.0]),
+            sphere("heel_l", Side::Left, vec![0.0, 0.0, 20.0]),
+        ]);
+        let grf = r.grf_from_contacts().unwrap();
+        assert_eq!(grf.right, vec![5.0, 150.0, 300.0]);
+        assert_eq!(grf.left, vec![0.0, 0.0, 20.0]);
+        // a foot without spheres, or a series of another length: no force to count steps by
+        r.contacts.as_mut().unwrap().pop();
+        assert_eq!(r.grf_from_contacts(), None);
+        r.contacts = Some(vec![
+            sphere("heel_r", Side::Right, vec![0.0, 1.0]),
+            sphere("heel_l", Side::Left, vec![0.0, 1.0, 2.0]),
+        ]);
+        assert_eq!(r.grf_from_contacts(), None);
     }
 
     #[test]

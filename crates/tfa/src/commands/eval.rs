@@ -31,8 +31,11 @@
 //! `model_imitation_detection`), so that a GRF-vs-kinematic event offset does not enter it as a
 //! phase error; Table 4.6 and the figures keep the GRF cycles.
 //!
-//! Gait quality: the model's steps come from the same GRF events, the reference's from the kinematic
-//! events; foot slip from the per-sphere normal force and material-point slip the simulator reports
+//! Gait quality: the model's steps come from the same GRF events, and so do the reference's, on the
+//! vertical force its kinematic playback holds (below; kinematic events where there is none), so
+//! that a stance under way at the first sample is treated alike: from frame 0 of `AB06-walk.csv`
+//! (a right heel strike) both feet are loaded, and neither the reference's nor an episode's first
+//! right stance is a counted step. Foot slip from the per-sphere normal force and material-point slip the simulator reports
 //! (`SimData::sphere_contacts`), counted above the model's friction transition velocity. The
 //! reference's slip comes from a kinematic playback of the imitation motion on the model
 //! (`musculo::motion::playback`, as `tfa reference` reports it: Hertz force at zero penetration rate,
@@ -203,14 +206,17 @@ pub struct EvalOutcome {
 pub struct EvalQuality {
     /// All episodes pooled.
     pub model: GaitQuality,
-    /// The imitation data (kinematic events; no slip until a kinematic playback fills its contacts).
+    /// The imitation data (force events on its kinematic playback, else kinematic events; no slip
+    /// without a playback).
     pub reference: Option<GaitQuality>,
     /// Per episode `(episode number, measures)`, for the episodes with at least two samples.
     pub episodes: Vec<(usize, GaitQuality)>,
 }
 
 /// The gait-quality measures of `records` (episode `k` = `records[k]`, events from the GRF) against
-/// the imitation `reference` record (the same settings, events from the kinematics).
+/// the imitation `reference` record: the same settings, its events from the vertical force of its
+/// contact series ([`EpisodeRecord::grf_from_contacts`]) when the episodes' come from the GRF and it
+/// has them, otherwise from its kinematics.
 pub fn evaluate_quality(
     records: &[EpisodeRecord],
     reference: &EpisodeRecord,
@@ -234,11 +240,18 @@ pub fn evaluate_quality(
         .collect::<anyhow::Result<Vec<_>>>()?;
     let pooled: Vec<EpisodeRecord> = usable.iter().map(|&(_, r)| r.clone()).collect();
     let model = gait_quality(&pooled, model_settings).context("gait quality of the episodes")?;
-    let reference_settings = QualitySettings {
-        detection: EventDetection::Kinematic(KinematicEvents::default()),
-        ..*model_settings
+    let mut reference = reference.clone();
+    if reference.grf.is_none() {
+        reference.grf = reference.grf_from_contacts();
+    }
+    let reference_settings = match (&model_settings.detection, &reference.grf) {
+        (EventDetection::Grf(_), Some(_)) | (EventDetection::Kinematic(_), _) => *model_settings,
+        (EventDetection::Grf(_), None) => QualitySettings {
+            detection: EventDetection::Kinematic(KinematicEvents::default()),
+            ..*model_settings
+        },
     };
-    let reference = match gait_quality(std::slice::from_ref(reference), &reference_settings) {
+    let reference = match gait_quality(std::slice::from_ref(&reference), &reference_settings) {
         Ok(q) => Some(q),
         Err(e) => {
             eprintln!("tfa eval: warning: gait quality of the imitation data not computed: {e}");
@@ -773,6 +786,37 @@ mod tests {
         assert_eq!((s.mean, s.min, s.max), (2.5, 1.0, 4.0));
         assert!((s.sd - (5.0f64 / 3.0).sqrt()).abs() < 1e-12);
         assert_eq!(Stats::of([7.0].into_iter()).sd, 0.0);
+    }
+
+    /// The reference's steps are counted as an episode's: the imitation record evaluated as if it
+    /// were an episode with the force of its own playback gives the reference's figures exactly. On
+    /// `AB06-walk.csv` from frame 0 (both feet loaded: the right stance is under way) the steps
+    /// alternate and the right foot has one strike fewer in the 10.5 s: the parity of the window.
+    #[test]
+    fn the_reference_steps_are_counted_like_an_episodes() {
+        use gait_env::record::{RecordPlan, imitation_record};
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let mut config = gait_env::EnvConfig::thesis();
+        config.model = root.join(&config.model);
+        config.imitation = root.join("data/AB06-walk.csv");
+        let spec = gait_env::EnvSpec::load(config, None).unwrap();
+        let plan = RecordPlan::new(spec.plan()).unwrap();
+        let reference = imitation_record(&spec, &plan);
+        assert!(reference.grf.is_none());
+        let mut as_episode = reference.clone();
+        as_episode.grf = reference.grf_from_contacts();
+        let grf = as_episode.grf.as_ref().unwrap();
+        assert!(
+            grf.right[0] > 20.0 && grf.left[0] > 20.0,
+            "both feet loaded at frame 0"
+        );
+        let settings = QualitySettings::new(plan.transition_velocity, EventDetection::default());
+        let q = evaluate_quality(&[as_episode], &reference, &settings).unwrap();
+        let r = q.reference.unwrap();
+        assert_eq!(r, q.model);
+        assert_eq!((r.right.steps, r.left.steps), (8, 9));
+        assert_eq!(r.alternation, Some(1.0));
+        assert_eq!(r.step_stats.imbalance_beyond_parity(), Some(0.0));
     }
 
     #[test]
