@@ -25,8 +25,10 @@
 //! | range ratio | range(model) / range(reference) | ≈ 1 | ≪ 1 for a stiff leg |
 //! | pelvis speed | (x(t_last) − x(t_first)) / (t_last − t_first) of `pelvis_tx`, m/s | ≈ 1.2–1.4 | — |
 //!
-//! Events come from [`QualitySettings::detection`]: the vertical GRF for simulated episodes, the
-//! kinematic (Zeni 2008) detector for imitation data. Foot slip needs [`EpisodeRecord::contacts`],
+//! Events come from [`QualitySettings::detection`]: the vertical GRF for simulated episodes, and for
+//! imitation data either the same GRF events on the force its kinematic playback holds
+//! ([`EpisodeRecord::grf_from_contacts`], as `tfa eval` counts it, so that both records treat a stance
+//! under way at the first sample alike) or the kinematic (Zeni 2008) detector. Foot slip needs [`EpisodeRecord::contacts`],
 //! which a simulation records; for a reference motion it needs a kinematic playback on the model
 //! (penetration and Hertz force per sphere without dynamics) that fills the same field, after which
 //! [`gait_quality`] reports it unchanged. [`table`] lays the measures out as model / reference / ratio
