@@ -35,12 +35,12 @@
 //! vertical force its kinematic playback holds (below; kinematic events where there is none), so
 //! that a stance under way at the first sample is treated alike: from frame 0 of `AB06-walk.csv`
 //! (a right heel strike) both feet are loaded, and neither the reference's nor an episode's first
-//! right stance is a counted step. Foot slip from the per-sphere normal force and material-point slip the simulator reports
-//! (`SimData::sphere_contacts`), counted above the model's friction transition velocity. The
-//! reference's slip comes from a kinematic playback of the imitation motion on the model
-//! (`musculo::motion::playback`, as `tfa reference` reports it: Hertz force at zero penetration rate,
-//! material-point slip by finite differences); where the playback fails its cells read
-//! [`gait_analysis::quality::REFERENCE_SLIP_NOTE`].
+//! right stance is a counted step. Foot slip from the per-sphere normal force and material-point
+//! slip the simulator reports (`SimData::sphere_contacts`), counted above the model's friction
+//! transition velocity. The reference's slip comes from a kinematic playback of the imitation
+//! motion on the model (`musculo::motion::playback`, as `tfa reference` reports it: Hertz force at
+//! zero penetration rate, material-point slip by finite differences); where the playback fails its
+//! cells read [`gait_analysis::quality::REFERENCE_SLIP_NOTE`].
 
 use crate::io::write_atomic;
 use std::path::{Path, PathBuf};
