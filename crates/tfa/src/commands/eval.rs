@@ -795,11 +795,7 @@ mod tests {
     #[test]
     fn the_reference_steps_are_counted_like_an_episodes() {
         use gait_env::record::{RecordPlan, imitation_record};
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let mut config = gait_env::EnvConfig::thesis();
-        config.model = root.join(&config.model);
-        config.imitation = root.join("data/AB06-walk.csv");
-        let spec = gait_env::EnvSpec::load(config, None).unwrap();
+        let spec = crate::test_support::thesis_spec_imitating(Path::new("data/AB06-walk.csv"));
         let plan = RecordPlan::new(spec.plan()).unwrap();
         let reference = imitation_record(&spec, &plan);
         assert!(reference.grf.is_none());
