@@ -79,3 +79,59 @@ fn wrong_type_in_a_config_names_file_line_and_field() {
     assert!(!dir.join("run").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Layered configs (`extends`, `formats::toml`): `tfa env-check --print-config` shows a fine-tuning
+/// variant resolved over the walking environment it extends, and a bad value in a layer is blamed
+/// on that layer's file and line.
+#[test]
+fn layered_env_configs_resolve_and_blame_the_layer() {
+    let out = tfa(&[
+        "env-check",
+        "--config",
+        "configs/walk_finetune_contact3_env.toml",
+        "--print-config",
+    ]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let printed = common::stdout(&out);
+    let resolved: gait_env::EnvConfig = toml::from_str(&printed).expect("printed config parses");
+    // Its own value, its bases' (fine-tuning, walking) and the walking environment's thesis values.
+    assert_eq!(resolved.reward.contact_weight, 3.0);
+    assert_eq!(resolved.episode.max_pose_error, Some(0.8));
+    assert_eq!(resolved.reward.slip_weight, 0.2);
+    assert_eq!(resolved.imitation, PathBuf::from("data/AB06-walk.csv"));
+    assert_eq!(resolved.reward.goal_weight, 0.1);
+    assert!(!printed.contains("extends"), "{printed}");
+
+    let dir = scratch("layers");
+    let base = common::env_config_with_absolute_paths("walk_env.toml");
+    std::fs::write(dir.join("base.toml"), &base).unwrap();
+    let top = "extends = \"base.toml\"\n\n[reward]\ncontact_weight = \"high\"\n";
+    std::fs::write(dir.join("top.toml"), top).unwrap();
+    let e = error(&[
+        "env-check",
+        "--config",
+        dir.join("top.toml").to_str().unwrap(),
+        "--print-config",
+    ]);
+    assert!(
+        e.contains("top.toml:4: reward.contact_weight: invalid type"),
+        "{e}"
+    );
+    // A wrong value the base holds: the base's line, read through the extending file.
+    let bad_base = base.replace("slip_weight = 0.2", "slip_weight = \"x\"");
+    std::fs::write(dir.join("base.toml"), &bad_base).unwrap();
+    std::fs::write(dir.join("top.toml"), "extends = \"base.toml\"\n").unwrap();
+    let e = error(&[
+        "env-check",
+        "--config",
+        dir.join("top.toml").to_str().unwrap(),
+        "--print-config",
+    ]);
+    let line = line_of(&bad_base, "slip_weight");
+    assert!(
+        e.contains(&format!(
+            "base.toml:{line}: reward.slip_weight: invalid type"
+        )) && e.contains("(a base of "),
+        "{e}"
+    );
+}

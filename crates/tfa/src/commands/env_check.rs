@@ -29,6 +29,10 @@ pub struct EnvCheckArgs {
     /// Muscle-predictor file for --obs augmented (from `tfa predict-muscles train`).
     #[arg(long)]
     pub predictor: Option<PathBuf>,
+    /// Print the resolved environment configuration (every value, the files it `extends` laid
+    /// under it, `--obs` applied) as TOML and exit without running episodes.
+    #[arg(long)]
+    pub print_config: bool,
 }
 
 /// Builds the environment spec from a config file with an optional layout override.
@@ -62,6 +66,14 @@ pub fn run(args: EnvCheckArgs) -> anyhow::Result<()> {
         args.episodes > 0,
         "--episodes 0: expected at least one episode"
     );
+    if args.print_config {
+        let mut config = EnvConfig::from_file(&args.config)?;
+        if let Some(obs) = args.obs {
+            config.obs = obs;
+        }
+        print!("{}", config.to_toml());
+        return Ok(());
+    }
     let spec = load_spec(&args.config, args.obs, args.predictor.as_deref())
         .with_context(|| format!("env-check ({})", args.config.display()))?;
     let mut policy = baseline_policy(&args.policy, &spec, args.seed)?;

@@ -63,18 +63,14 @@ pub fn fails(args: &[&str]) -> String {
     stderr(&out)
 }
 
-/// The text of the environment configuration `configs/<name>` with its model and imitation paths
-/// made absolute (so a copy of it can live in a scratch folder).
+/// The environment configuration `configs/<name>`, resolved (the files it `extends` laid under it)
+/// and written whole as TOML, with its model and imitation paths made absolute (so a copy of it can
+/// live in a scratch folder).
 pub fn env_config_with_absolute_paths(name: &str) -> String {
     let root = repo();
-    let text = std::fs::read_to_string(root.join("configs").join(name))
+    let mut config = gait_env::EnvConfig::from_file(&root.join("configs").join(name))
         .unwrap_or_else(|e| panic!("configs/{name}: {e}"));
-    text.replace(
-        "model = \"models/",
-        &format!("model = \"{}/models/", root.display()),
-    )
-    .replace(
-        "imitation = \"data/",
-        &format!("imitation = \"{}/data/", root.display()),
-    )
+    config.model = root.join(&config.model);
+    config.imitation = root.join(&config.imitation);
+    config.to_toml()
 }
