@@ -2,7 +2,9 @@
 //!
 //! - [`toml`]: parse a TOML config into a serde type; an error is one line
 //!   `<file>:<line>: <table.key>: <message>` ([`toml::TomlError`]), and [`toml::line_at`] is the one
-//!   byte-offset → line conversion.
+//!   byte-offset → line conversion. A config may begin with `extends = "base.toml"` and hold only
+//!   what differs from its base (tables merge key by key; an error is blamed on the layer that sets
+//!   the field).
 //! - [`csv`]: read a CSV table through the `csv` crate, each row with its 1-based file line.
 //! - [`fnv`]: FNV-1a 64 (Fowler–Noll–Vo), the checksum of nn archives and predictor datasets and
 //!   the stable hash of the predictor's seed labels.
