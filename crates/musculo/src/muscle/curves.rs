@@ -31,21 +31,25 @@ pub const MIN_ACTIVE_FORCE_NORM: f64 = 1e-12;
 /// Returns a dimensionless multiplier in (0, 1], equal to 1 at l̃ = 1.
 pub fn active_force_length(l_fibre_norm: f64, kshape_active: f64) -> f64 {
     let x = l_fibre_norm - 1.0;
-    (-x * x / kshape_active).exp()
+    // One division, shared with the derivative (x/γ).
+    let x_over_gamma = x / kshape_active;
+    (-x * x_over_gamma).exp()
 }
 
 /// d f_L / d l̃ = −2 (l̃ − 1)/γ · f_L(l̃) (OpenSim `calcDfalDlceN`), per unit normalised length.
 pub fn active_force_length_derivative(l_fibre_norm: f64, kshape_active: f64) -> f64 {
     let x = l_fibre_norm - 1.0;
-    -2.0 * x / kshape_active * (-x * x / kshape_active).exp()
+    let x_over_gamma = x / kshape_active;
+    -2.0 * x_over_gamma * (-x * x_over_gamma).exp()
 }
 
 /// (f_L, d f_L / d l̃) together, from one exponential: bit-identical to [`active_force_length`] and
 /// [`active_force_length_derivative`] (what the muscle stages call at every substep).
 pub fn active_force_length_with_derivative(l_fibre_norm: f64, kshape_active: f64) -> (f64, f64) {
     let x = l_fibre_norm - 1.0;
-    let f = (-x * x / kshape_active).exp();
-    (f, -2.0 * x / kshape_active * f)
+    let x_over_gamma = x / kshape_active;
+    let f = (-x * x_over_gamma).exp();
+    (f, -2.0 * x_over_gamma * f)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -56,51 +60,57 @@ pub fn active_force_length_with_derivative(l_fibre_norm: f64, kshape_active: f64
 ///
 /// f_PE = (exp(k_PE (l̃ − 1)/ε₀ᴹ) − 1) / (exp(k_PE) − 1) for l̃ > 1, and exactly 0 for l̃ ≤ 1.
 ///
-/// `fmax_muscle_strain` = ε₀ᴹ (`FmaxMuscleStrain`), `kshape_passive` = k_PE (`KshapePassive`).
+/// The constants of ε₀ᴹ (`FmaxMuscleStrain`) and k_PE (`KshapePassive`) come in a [`PassiveCurve`].
 /// f_PE(1 + ε₀ᴹ) = 1. There is no linear extension: the exponential continues for all l̃ > 1.
 /// (The paper's form exp(k_PE(l̃ − 1)/ε₀ᴹ)/exp(k_PE) is shifted in OpenSim 4 so f_PE(1) = 0.)
-pub fn passive_force_length(
-    l_fibre_norm: f64,
-    fmax_muscle_strain: f64,
-    kshape_passive: f64,
-) -> f64 {
+pub fn passive_force_length(l_fibre_norm: f64, curve: &PassiveCurve) -> f64 {
     if l_fibre_norm > 1.0 {
-        let num = (kshape_passive * (l_fibre_norm - 1.0) / fmax_muscle_strain).exp() - 1.0;
-        num / (kshape_passive.exp() - 1.0)
+        ((curve.rate * (l_fibre_norm - 1.0)).exp() - 1.0) * curve.inverse_denominator
     } else {
         0.0
+    }
+}
+
+/// The passive curve's constants for `FmaxMuscleStrain` ε₀ᴹ and `KshapePassive` k_PE, derived once
+/// (exp(k_PE) is a constant of the muscle, not of the evaluation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PassiveCurve {
+    /// k_PE / ε₀ᴹ: the exponential's rate per unit normalised stretch.
+    pub rate: f64,
+    /// 1 / (exp(k_PE) − 1).
+    pub inverse_denominator: f64,
+}
+
+impl PassiveCurve {
+    /// The curve of `fmax_muscle_strain` ε₀ᴹ (> 0) and `kshape_passive` k_PE (> 0).
+    pub fn new(fmax_muscle_strain: f64, kshape_passive: f64) -> PassiveCurve {
+        PassiveCurve {
+            rate: kshape_passive / fmax_muscle_strain,
+            inverse_denominator: 1.0 / (kshape_passive.exp() - 1.0),
+        }
     }
 }
 
 /// d f_PE / d l̃ = (k_PE/ε₀ᴹ) exp(k_PE (l̃ − 1)/ε₀ᴹ)/(exp(k_PE) − 1) for l̃ > 1, else 0
 /// (OpenSim `calcDfpeDlceN`). The derivative jumps at l̃ = 1 from 0 to (k_PE/ε₀ᴹ)/(exp(k_PE) − 1),
 /// as in OpenSim; the force itself is continuous.
-pub fn passive_force_length_derivative(
-    l_fibre_norm: f64,
-    fmax_muscle_strain: f64,
-    kshape_passive: f64,
-) -> f64 {
+pub fn passive_force_length_derivative(l_fibre_norm: f64, curve: &PassiveCurve) -> f64 {
     if l_fibre_norm > 1.0 {
-        let e = (kshape_passive * (l_fibre_norm - 1.0) / fmax_muscle_strain).exp();
-        kshape_passive / fmax_muscle_strain * e / (kshape_passive.exp() - 1.0)
+        let e = (curve.rate * (l_fibre_norm - 1.0)).exp();
+        curve.rate * e * curve.inverse_denominator
     } else {
         0.0
     }
 }
 
-/// (f_PE, d f_PE / d l̃) together, from two exponentials instead of four: bit-identical to
+/// (f_PE, d f_PE / d l̃) together, from one exponential: bit-identical to
 /// [`passive_force_length`] and [`passive_force_length_derivative`].
-pub fn passive_force_length_with_derivative(
-    l_fibre_norm: f64,
-    fmax_muscle_strain: f64,
-    kshape_passive: f64,
-) -> (f64, f64) {
+pub fn passive_force_length_with_derivative(l_fibre_norm: f64, curve: &PassiveCurve) -> (f64, f64) {
     if l_fibre_norm > 1.0 {
-        let e = (kshape_passive * (l_fibre_norm - 1.0) / fmax_muscle_strain).exp();
-        let denominator = kshape_passive.exp() - 1.0;
+        let e = (curve.rate * (l_fibre_norm - 1.0)).exp();
         (
-            (e - 1.0) / denominator,
-            kshape_passive / fmax_muscle_strain * e / denominator,
+            (e - 1.0) * curve.inverse_denominator,
+            curve.rate * e * curve.inverse_denominator,
         )
     } else {
         (0.0, 0.0)
@@ -129,6 +139,11 @@ pub struct TendonCurve {
     pub e_toe: f64,
     /// Slope of the linear region k_lin (normalised force per unit strain).
     pub k_lin: f64,
+    /// F_toe / (exp(k_toe) − 1): the toe region's scale, a constant of the curve (not an
+    /// exponential per evaluation).
+    pub toe_scale: f64,
+    /// k_toe / ε_toe: the toe region's exponential rate per unit strain.
+    pub toe_rate: f64,
 }
 
 impl TendonCurve {
@@ -138,11 +153,14 @@ impl TendonCurve {
         let e3 = 3.0_f64.exp();
         let e_toe = 99.0 * e0 * e3 / (166.0 * e3 - 67.0);
         let k_lin = 67.0 / (100.0 * (e0 - e_toe));
+        let (k_toe, f_toe) = (3.0, 0.33);
         TendonCurve {
-            k_toe: 3.0,
-            f_toe: 0.33,
+            k_toe,
+            f_toe,
             e_toe,
             k_lin,
+            toe_scale: f_toe / (k_toe.exp() - 1.0),
+            toe_rate: k_toe / e_toe,
         }
     }
 }
@@ -155,7 +173,7 @@ pub fn tendon_force(strain: f64, curve: &TendonCurve) -> f64 {
     if strain > curve.e_toe {
         curve.k_lin * (strain - curve.e_toe) + curve.f_toe
     } else if strain > 0.0 {
-        curve.f_toe / (curve.k_toe.exp() - 1.0) * ((curve.k_toe * strain / curve.e_toe).exp() - 1.0)
+        curve.toe_scale * ((curve.toe_rate * strain).exp() - 1.0)
     } else {
         0.0
     }
@@ -166,15 +184,13 @@ pub fn tendon_force_derivative(strain: f64, curve: &TendonCurve) -> f64 {
     if strain > curve.e_toe {
         curve.k_lin
     } else if strain > 0.0 {
-        curve.f_toe / (curve.k_toe.exp() - 1.0)
-            * (curve.k_toe / curve.e_toe)
-            * (curve.k_toe * strain / curve.e_toe).exp()
+        curve.toe_scale * curve.toe_rate * (curve.toe_rate * strain).exp()
     } else {
         0.0
     }
 }
 
-/// (f_T, d f_T / d ε) together, from two exponentials instead of four: bit-identical to
+/// (f_T, d f_T / d ε) together, from one exponential: bit-identical to
 /// [`tendon_force`] and [`tendon_force_derivative`].
 pub fn tendon_force_with_derivative(strain: f64, curve: &TendonCurve) -> (f64, f64) {
     if strain > curve.e_toe {
@@ -183,9 +199,11 @@ pub fn tendon_force_with_derivative(strain: f64, curve: &TendonCurve) -> (f64, f
             curve.k_lin,
         )
     } else if strain > 0.0 {
-        let scale = curve.f_toe / (curve.k_toe.exp() - 1.0);
-        let e = (curve.k_toe * strain / curve.e_toe).exp();
-        (scale * (e - 1.0), scale * (curve.k_toe / curve.e_toe) * e)
+        let e = (curve.toe_rate * strain).exp();
+        (
+            curve.toe_scale * (e - 1.0),
+            curve.toe_scale * curve.toe_rate * e,
+        )
     } else {
         (0.0, 0.0)
     }
@@ -204,18 +222,35 @@ pub struct ForceVelocity {
     pub flen: f64,
     /// `fv_linear_extrap_threshold` (dimensionless, > 1/Flen), default 0.95.
     pub fv_linear_extrap_threshold: f64,
+    /// 1/Af, kept so that Eq. 7 needs no division by a property ([`ForceVelocity::new`]).
+    pub inverse_af: f64,
+    /// (2 + 2/Af)/(Flen − 1): minus the slope of the eccentric Eq. 7 denominator in F.
+    pub eccentric_slope: f64,
+}
+
+impl ForceVelocity {
+    /// The curve of the properties `af`, `flen` and `fv_linear_extrap_threshold`, with its derived
+    /// constants.
+    pub const fn new(af: f64, flen: f64, fv_linear_extrap_threshold: f64) -> ForceVelocity {
+        ForceVelocity {
+            af,
+            flen,
+            fv_linear_extrap_threshold,
+            inverse_af: 1.0 / af,
+            eccentric_slope: (2.0 + 2.0 / af) / (flen - 1.0),
+        }
+    }
 }
 
 /// The Eq. 7 denominator b and its derivative db/dF at the normalised active fibre force `f`
 /// (`a_fl` = a·f_L), concentric branch for f ≤ a·f_L, eccentric otherwise.
 fn eq7_denominator(a_fl: f64, f: f64, fv: &ForceVelocity) -> (f64, f64) {
     if f <= a_fl {
-        (a_fl + f / fv.af, 1.0 / fv.af)
+        (a_fl + f * fv.inverse_af, fv.inverse_af)
     } else {
-        let c = 2.0 + 2.0 / fv.af;
         (
-            c * (a_fl * fv.flen - f) / (fv.flen - 1.0),
-            -c / (fv.flen - 1.0),
+            fv.eccentric_slope * (a_fl * fv.flen - f),
+            -fv.eccentric_slope,
         )
     }
 }
@@ -256,9 +291,10 @@ pub fn fibre_velocity_norm(
     let f = active_force_norm;
     let (f0, extrapolated) = evaluation_force(a_fl, f, fv);
     let (b, db) = eq7_denominator(a_fl, f0, fv);
-    let v0 = k * (f0 - a_fl) / b;
+    let inverse_b = 1.0 / b;
+    let v0 = k * (f0 - a_fl) * inverse_b;
     if extrapolated {
-        let slope = k / b - k * (f0 - a_fl) / (b * b) * db;
+        let slope = k * inverse_b * (1.0 - (f0 - a_fl) * inverse_b * db);
         v0 + slope * (f - f0)
     } else {
         v0
@@ -277,7 +313,8 @@ pub fn fibre_velocity_norm_derivative(
     let k = 0.25 + 0.75 * activation;
     let (f0, _) = evaluation_force(a_fl, active_force_norm, fv);
     let (b, db) = eq7_denominator(a_fl, f0, fv);
-    k / b - k * (f0 - a_fl) / (b * b) * db
+    let inverse_b = 1.0 / b;
+    k * inverse_b * (1.0 - (f0 - a_fl) * inverse_b * db)
 }
 
 /// ∂ṽ/∂(a·f_L) of [`fibre_velocity_norm`] at fixed F and a in the (0.25 + 0.75a) factor.
@@ -293,6 +330,20 @@ pub fn fibre_velocity_norm_derivative_afl(
     let a_fl = (activation * active_force_length).max(MIN_ACTIVE_FORCE_NORM);
     -(active_force_norm / a_fl)
         * fibre_velocity_norm_derivative(activation, active_force_length, active_force_norm, fv)
+}
+
+/// ([`fibre_velocity_norm_derivative`], [`fibre_velocity_norm_derivative_afl`]) from one
+/// evaluation of the slope (bit-identical to the two; the fibre step needs both at every residual).
+pub fn fibre_velocity_norm_derivatives(
+    activation: f64,
+    active_force_length: f64,
+    active_force_norm: f64,
+    fv: &ForceVelocity,
+) -> (f64, f64) {
+    let a_fl = (activation * active_force_length).max(MIN_ACTIVE_FORCE_NORM);
+    let dv_df =
+        fibre_velocity_norm_derivative(activation, active_force_length, active_force_norm, fv);
+    (dv_df, -(active_force_norm / a_fl) * dv_df)
 }
 
 /// Why [`force_velocity_multiplier_newton`] gave no answer.
@@ -347,11 +398,7 @@ pub fn force_velocity_multiplier_newton(
 mod tests {
     use super::*;
 
-    const FV: ForceVelocity = ForceVelocity {
-        af: 0.25,
-        flen: 1.4,
-        fv_linear_extrap_threshold: 0.95,
-    };
+    const FV: ForceVelocity = ForceVelocity::new(0.25, 1.4, 0.95);
 
     fn fd(f: impl Fn(f64) -> f64, x: f64, h: f64) -> f64 {
         (f(x + h) - f(x - h)) / (2.0 * h)
@@ -388,15 +435,16 @@ mod tests {
                 df.to_bits(),
                 active_force_length_derivative(l, 0.45).to_bits()
             );
-            let (f, df) = passive_force_length_with_derivative(l, 0.6, 4.0);
+            let passive = PassiveCurve::new(0.6, 4.0);
+            let (f, df) = passive_force_length_with_derivative(l, &passive);
             assert_eq!(
                 f.to_bits(),
-                passive_force_length(l, 0.6, 4.0).to_bits(),
+                passive_force_length(l, &passive).to_bits(),
                 "f_PE({l})"
             );
             assert_eq!(
                 df.to_bits(),
-                passive_force_length_derivative(l, 0.6, 4.0).to_bits()
+                passive_force_length_derivative(l, &passive).to_bits()
             );
             let strain = -0.01 + 0.0002 * k as f64;
             let (f, df) = tendon_force_with_derivative(strain, &tendon);
@@ -414,21 +462,22 @@ mod tests {
 
     #[test]
     fn passive_force_length_hand_values() {
+        let c = PassiveCurve::new(0.6, 5.0);
         // f_PE(1.6) with ε0 = 0.6, k = 5: (e^5 − 1)/(e^5 − 1) = 1.
-        assert!((passive_force_length(1.6, 0.6, 5.0) - 1.0).abs() < 1e-15);
+        assert!((passive_force_length(1.6, &c) - 1.0).abs() < 1e-15);
         // f_PE(1.3) = (e^2.5 − 1)/(e^5 − 1) = 11.182493960703473/147.4131591025766 = 0.0758582…
         let expected = (2.5_f64.exp() - 1.0) / (5.0_f64.exp() - 1.0);
-        assert!((passive_force_length(1.3, 0.6, 5.0) - expected).abs() < 1e-16);
+        assert!((passive_force_length(1.3, &c) - expected).abs() < 1e-16);
         assert!((expected - 0.075_858_180_021_243_54).abs() < 1e-15);
         // zero at and below l̃ = 1, continuous there.
-        assert_eq!(passive_force_length(1.0, 0.6, 5.0), 0.0);
-        assert_eq!(passive_force_length(0.7, 0.6, 5.0), 0.0);
-        assert!(passive_force_length(1.0 + 1e-9, 0.6, 5.0) < 1e-9);
+        assert_eq!(passive_force_length(1.0, &c), 0.0);
+        assert_eq!(passive_force_length(0.7, &c), 0.0);
+        assert!(passive_force_length(1.0 + 1e-9, &c) < 1e-9);
         for &l in &[1.05, 1.3, 1.8] {
-            let d = fd(|x| passive_force_length(x, 0.6, 5.0), l, 1e-6);
-            assert!((passive_force_length_derivative(l, 0.6, 5.0) - d).abs() < 1e-6 * d.max(1.0));
+            let d = fd(|x| passive_force_length(x, &c), l, 1e-6);
+            assert!((passive_force_length_derivative(l, &c) - d).abs() < 1e-6 * d.max(1.0));
         }
-        assert_eq!(passive_force_length_derivative(0.9, 0.6, 5.0), 0.0);
+        assert_eq!(passive_force_length_derivative(0.9, &c), 0.0);
     }
 
     #[test]
@@ -504,6 +553,12 @@ mod tests {
                     );
                     let d_afl = fd(|y| fibre_velocity_norm(a, y / a, f, &FV), afl, h);
                     let an_afl = fibre_velocity_norm_derivative_afl(a, fl, f, &FV);
+                    let both = fibre_velocity_norm_derivatives(a, fl, f, &FV);
+                    assert_eq!(
+                        (both.0.to_bits(), both.1.to_bits()),
+                        (an.to_bits(), an_afl.to_bits()),
+                        "a {a}, fl {fl}, F {f}"
+                    );
                     assert!(
                         (an_afl - d_afl).abs() < 1e-5 * an_afl.abs().max(1e-3),
                         "dA a {a} fl {fl} r {r}: {an_afl} vs {d_afl}"

@@ -2,7 +2,7 @@
 //! `Thelen2003Muscle::extendFinalizeFromProperties` (and its activation and pennation
 //! sub-models) do.
 
-use super::curves::{ForceVelocity, TendonCurve};
+use super::curves::{ForceVelocity, PassiveCurve, TendonCurve};
 use super::params::ThelenParams;
 use super::pennation::Pennation;
 
@@ -23,12 +23,19 @@ pub struct ThelenParamError {
 pub struct ThelenDerived {
     /// Tendon curve constants (exact ε_toe, k_lin).
     pub tendon: TendonCurve,
+    /// Passive force–length constants.
+    pub passive: PassiveCurve,
     /// Force–velocity shape.
     pub force_velocity: ForceVelocity,
     /// Pennation model constants (parallelogram height, minimum fibre length, …).
     pub pennation: Pennation,
     /// v_max · l₀ᴹ (m/s): converts normalised to SI fibre velocity.
     pub max_fiber_velocity: f64,
+    /// 1 / l₀ᴹ (1/m): the fibre step normalises by multiplication (a division per use is the
+    /// slowest arithmetic of its residual).
+    pub inverse_optimal_fiber_length: f64,
+    /// 1 / lₛᵀ (1/m), for the same reason.
+    pub inverse_tendon_slack_length: f64,
 }
 
 /// A validated Thelen-2003 muscle: its properties and the constants derived from them.
@@ -161,17 +168,16 @@ impl ThelenMuscle {
         )?;
         let derived = ThelenDerived {
             tendon: TendonCurve::new(p.fmax_tendon_strain),
-            force_velocity: ForceVelocity {
-                af: p.af,
-                flen: p.flen,
-                fv_linear_extrap_threshold: p.fv_linear_extrap_threshold,
-            },
+            passive: PassiveCurve::new(p.fmax_muscle_strain, p.kshape_passive),
+            force_velocity: ForceVelocity::new(p.af, p.flen, p.fv_linear_extrap_threshold),
             pennation: Pennation::new(
                 p.optimal_fiber_length,
                 p.pennation_angle_at_optimal,
                 p.maximum_pennation_angle,
             ),
             max_fiber_velocity: p.max_contraction_velocity * p.optimal_fiber_length,
+            inverse_optimal_fiber_length: 1.0 / p.optimal_fiber_length,
+            inverse_tendon_slack_length: 1.0 / p.tendon_slack_length,
         };
         Ok(ThelenMuscle { params, derived })
     }

@@ -168,7 +168,7 @@ pub fn initial_fibre_equilibrium(
     let multipliers = |s: &mut InitState| {
         s.fse = tendon_force(s.tl_n - 1.0, &d.tendon);
         s.fal = active_force_length(s.lce_n, p.kshape_active);
-        s.fpe = passive_force_length(s.lce_n, p.fmax_muscle_strain, p.kshape_passive);
+        s.fpe = passive_force_length(s.lce_n, &d.passive);
     };
     let force_error = |s: &mut InitState| {
         s.fm = (ma * s.fal * s.fv + s.fpe) * fiso;
@@ -177,7 +177,7 @@ pub fn initial_fibre_equilibrium(
     // OpenSim calcDFmDlce, calcDFmATDlce, calcDFseDtl, calcDFseDlce (singular at lce = vol, as there).
     let partials = |s: &mut InitState| {
         let d_fm_dlce = ((ma * s.fv) * active_force_length_derivative(s.lce_n, p.kshape_active)
-            + passive_force_length_derivative(s.lce_n, p.fmax_muscle_strain, p.kshape_passive))
+            + passive_force_length_derivative(s.lce_n, &d.passive))
             * fiso
             / ofl;
         let h2 = vol * vol;

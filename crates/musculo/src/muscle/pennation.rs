@@ -101,6 +101,26 @@ impl Pennation {
         self.maximum_pennation_angle.sin_cos()
     }
 
+    /// ([`Pennation::pennation_sin_cos`], [`Pennation::pennation_angle_derivative`]) together,
+    /// sharing h/lᴹ and the square root: (sin α, cos α, dα/dlᴹ) with dα/dlᴹ = −sin α/(lᴹ cos α)
+    /// where α is not capped, 0 where it is. Equal to the two to round-off (the fibre step needs
+    /// all three at every residual).
+    pub fn pennation_sin_cos_slope(&self, fiber_length: f64) -> (f64, f64, f64) {
+        if !self.is_pennated() {
+            return (0.0, 1.0, 0.0);
+        }
+        if fiber_length > self.minimum_fiber_length {
+            let inverse_length = 1.0 / fiber_length;
+            let sin_phi = self.parallelogram_height * inverse_length;
+            if sin_phi < self.maximum_sin_pennation {
+                let cos_phi = (1.0 - sin_phi * sin_phi).sqrt();
+                return (sin_phi, cos_phi, -sin_phi * inverse_length / cos_phi);
+            }
+        }
+        let (sin_phi, cos_phi) = self.maximum_pennation_angle.sin_cos();
+        (sin_phi, cos_phi, 0.0)
+    }
+
     /// dα/dlᴹ = −(h/lᴹ)/(lᴹ √(1 − (h/lᴹ)²)) (rad/m) where α = asin(h/lᴹ) is not capped, 0 where it
     /// is (at α_max or for an unpennated muscle). OpenSim's `calc_DPennationAngle_DfiberLength`
     /// errors below h; this returns 0 there.
@@ -208,6 +228,27 @@ mod tests {
         // derivative against finite differences
         let d = (p.pennation_angle(l + 1e-7) - p.pennation_angle(l - 1e-7)) / 2e-7;
         assert!((p.pennation_angle_derivative(l) - d).abs() < 1e-6 * d.abs());
+    }
+
+    #[test]
+    fn sin_cos_slope_agree_with_the_separate_functions() {
+        let pennated = Pennation::new(0.1, 0.3, 0.1_f64.acos());
+        let unpennated = Pennation::new(0.157, 0.0, 0.1_f64.acos());
+        // Uncapped lengths, the capped minimum and below it, for both muscles.
+        for (p, l) in [
+            (pennated, 0.12),
+            (pennated, 0.05),
+            (pennated, pennated.minimum_fiber_length),
+            (pennated, 0.01),
+            (unpennated, 0.1),
+        ] {
+            let (s, c, d) = p.pennation_sin_cos_slope(l);
+            let (s0, c0) = p.pennation_sin_cos(l);
+            let d0 = p.pennation_angle_derivative(l);
+            assert!((s - s0).abs() <= 1e-15 && (c - c0).abs() <= 1e-15, "l {l}");
+            assert!((d - d0).abs() <= 1e-13 * d0.abs(), "l {l}: {d} vs {d0}");
+            assert_eq!(d == 0.0, d0 == 0.0, "capped alike at l {l}");
+        }
     }
 
     #[test]

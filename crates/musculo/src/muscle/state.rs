@@ -94,6 +94,10 @@ pub(crate) struct FibreLengthTerms {
     lce_norm: f64,
     sin_phi: f64,
     cos_phi: f64,
+    /// 1 / cos α (one division shared by the force balance and its slope).
+    inv_cos_phi: f64,
+    /// dα/dlᴹ (0 where α is capped).
+    dphi_dl: f64,
     tl: f64,
     strain: f64,
     fal: f64,
@@ -121,16 +125,16 @@ pub(crate) fn fibre_length_terms(
     let pen = &d.pennation;
     let a = muscle.clamp_activation(activation);
     let lce = pen.clamp_fiber_length(fibre_length);
-    let lce_norm = lce / p.optimal_fiber_length;
-    let (sin_phi, cos_phi) = pen.pennation_sin_cos(lce);
+    let lce_norm = lce * d.inverse_optimal_fiber_length;
+    let (sin_phi, cos_phi, dphi_dl) = pen.pennation_sin_cos_slope(lce);
+    let inv_cos_phi = 1.0 / cos_phi;
     let tl = pen.tendon_length(cos_phi, lce, mtu_length);
-    let strain = tl / p.tendon_slack_length - 1.0;
+    let strain = tl * d.inverse_tendon_slack_length - 1.0;
     let (fal, dfal) = active_force_length_with_derivative(lce_norm, p.kshape_active);
-    let (fpe, dfpe) =
-        passive_force_length_with_derivative(lce_norm, p.fmax_muscle_strain, p.kshape_passive);
+    let (fpe, dfpe) = passive_force_length_with_derivative(lce_norm, &d.passive);
     // Velocity: invert force–velocity at fibre/tendon equilibrium.
     let (fse, dfse) = tendon_force_with_derivative(strain, &d.tendon);
-    let a_fal_fv = fse / cos_phi - fpe;
+    let a_fal_fv = fse * inv_cos_phi - fpe;
     let v_norm = fibre_velocity_norm(a, fal, a_fal_fv, &d.force_velocity);
     FibreLengthTerms {
         inputs: [activation, fibre_length, mtu_length],
@@ -139,6 +143,8 @@ pub(crate) fn fibre_length_terms(
         lce_norm,
         sin_phi,
         cos_phi,
+        inv_cos_phi,
+        dphi_dl,
         tl,
         strain,
         fal,
@@ -254,27 +260,24 @@ pub(crate) fn fibre_velocity_and_slope_from_terms(
     muscle: &ThelenMuscle,
     t: &FibreLengthTerms,
 ) -> (f64, f64) {
-    let p = &muscle.params;
     let d = &muscle.derived;
-    let pen = &d.pennation;
     if t.clamped {
         return (0.0, 0.0);
     }
-    let (a, lce, sin_phi, cos_phi) = (t.a, t.lce, t.sin_phi, t.cos_phi);
-    let lopt = p.optimal_fiber_length;
+    let (a, lce, sin_phi, cos_phi, inv_cos) = (t.a, t.lce, t.sin_phi, t.cos_phi, t.inv_cos_phi);
+    let inv_lopt = d.inverse_optimal_fiber_length;
     let fvc = &d.force_velocity;
     // d/dlᴹ of the pieces, written through dα/dlᴹ so the capped case (dα/dlᴹ = 0) falls out:
     // dlᵀ/dlᴹ = −cos α + lᴹ sin α dα/dlᴹ (= −1/cos α uncapped), d(1/cos α)/dlᴹ = sin α/cos²α · dα/dlᴹ.
-    let dphi_dl = pen.pennation_angle_derivative(lce);
+    let dphi_dl = t.dphi_dl;
     let dtl_dl = -cos_phi + lce * sin_phi * dphi_dl;
-    let dinvcos_dl = sin_phi / (cos_phi * cos_phi) * dphi_dl;
-    let dfse_dl = t.dfse * dtl_dl / p.tendon_slack_length;
-    let dfpe_dl = t.dfpe / lopt;
-    let df_dl = dfse_dl / cos_phi + t.fse * dinvcos_dl - dfpe_dl;
-    let dfal_dl = t.dfal / lopt;
+    let dinvcos_dl = sin_phi * inv_cos * inv_cos * dphi_dl;
+    let dfse_dl = t.dfse * dtl_dl * d.inverse_tendon_slack_length;
+    let dfpe_dl = t.dfpe * inv_lopt;
+    let df_dl = dfse_dl * inv_cos + t.fse * dinvcos_dl - dfpe_dl;
+    let dfal_dl = t.dfal * inv_lopt;
     let f = t.a_fal_fv;
-    let dv_df = super::curves::fibre_velocity_norm_derivative(a, t.fal, f, fvc);
-    let dv_dafl = super::curves::fibre_velocity_norm_derivative_afl(a, t.fal, f, fvc);
+    let (dv_df, dv_dafl) = super::curves::fibre_velocity_norm_derivatives(a, t.fal, f, fvc);
     // a·f_L below the guard is constant, so its derivative is 0 there.
     let dafl_dl = if a * t.fal > MIN_ACTIVE_FORCE_NORM {
         a * dfal_dl

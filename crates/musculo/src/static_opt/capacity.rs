@@ -65,7 +65,7 @@ pub fn muscle_capacity(muscle: &ThelenMuscle, mtu_length: f64, mtu_speed: f64) -
     let l_norm = lce / p.optimal_fiber_length;
     let v_norm = cos_alpha * mtu_speed / muscle.derived.max_fiber_velocity;
     let fal = active_force_length(l_norm, p.kshape_active);
-    let fpe = passive_force_length(l_norm, p.fmax_muscle_strain, p.kshape_passive);
+    let fpe = passive_force_length(l_norm, &muscle.derived.passive);
     let fv = force_velocity_multiplier_newton(
         1.0,
         fal,
