@@ -137,6 +137,9 @@ pub struct MuscleGeometry {
     active: Vec<usize>,
     /// Ground positions (m) of the active points; first `n_active` valid.
     points: Vec<Vector3<f64>>,
+    /// Unit direction of each active segment (point i to i + 1; zero where degenerate), first
+    /// `n_active − 1` valid: taken once with the length, read by every point's net direction.
+    directions: Vec<Vector3<f64>>,
     /// Per active point, the ground-frame derivative of a moving point's location with respect to each
     /// component's coordinate (`R_GB e_k f_k′`); `None` for a component without a coordinate.
     moving: Vec<MovingDerivatives>,
@@ -156,26 +159,32 @@ impl MuscleGeometry {
         self.n_active
     }
 
-    /// Unit direction of active segment `i` (from active point i to i+1); zero if degenerate.
-    fn direction(&self, i: usize) -> Vector3<f64> {
-        let d = self.points[i + 1] - self.points[i];
-        let l = d.norm();
-        if l < MIN_SEGMENT_LENGTH {
-            Vector3::zeros()
-        } else {
-            d / l
+    /// Sets the path length and the segments' unit directions from the active points (one norm
+    /// per segment).
+    fn set_length_and_directions(&mut self) {
+        let mut length = 0.0;
+        for i in 0..self.n_active.saturating_sub(1) {
+            let d = self.points[i + 1] - self.points[i];
+            let l = d.norm();
+            length += l;
+            self.directions[i] = if l < MIN_SEGMENT_LENGTH {
+                Vector3::zeros()
+            } else {
+                d / l
+            };
         }
+        self.length = length;
     }
 
     /// `g_i = u_{i−1} − u_i` for active point i (the negated force per unit tension).
     fn net_direction(&self, i: usize) -> Vector3<f64> {
         let before = if i > 0 {
-            self.direction(i - 1)
+            self.directions[i - 1]
         } else {
             Vector3::zeros()
         };
         let after = if i + 1 < self.n_active {
-            self.direction(i)
+            self.directions[i]
         } else {
             Vector3::zeros()
         };
@@ -347,6 +356,7 @@ impl PathGeometry {
                     n_active: 0,
                     active: vec![0; n],
                     points: vec![Vector3::zeros(); n],
+                    directions: vec![Vector3::zeros(); n.saturating_sub(1)],
                     moving: vec![[None; 3]; n],
                 }
             })
@@ -438,7 +448,7 @@ impl PathGeometry {
             n += 1;
         }
         g.n_active = n;
-        g.length = (1..n).map(|i| (g.points[i] - g.points[i - 1]).norm()).sum();
+        g.set_length_and_directions();
 
         // ∂L/∂q_j accumulated in `moment_arms`, then negated.
         for &c in &path.coordinates {
