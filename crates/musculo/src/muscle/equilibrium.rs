@@ -22,7 +22,7 @@ use super::curves::{
     passive_force_length, passive_force_length_derivative, tendon_force, tendon_force_derivative,
 };
 use super::derived::ThelenMuscle;
-use super::state::{FibreLengthTerms, fibre_length_terms, fibre_velocity_and_slope_from_terms};
+use super::state::{FibreLengthTerms, fibre_velocity_and_slope_from_terms, set_fibre_length_terms};
 use super::{SIGNIFICANT_REAL, SQRT_EPS};
 
 /// OpenSim's iteration limit for the equilibrium Newton solve (`computeInitialFiberEquilibrium`).
@@ -419,7 +419,7 @@ pub(crate) fn integrate_fibre_implicit_keeping_terms(
     }
     let tol = FIBRE_STEP_TOLERANCE * muscle.params.optimal_fiber_length;
     let mut residual = |l: f64| {
-        *last = fibre_length_terms(muscle, activation_next, l, mtu_length_next);
+        set_fibre_length_terms(muscle, activation_next, l, mtu_length_next, last);
         let (v, dv) = fibre_velocity_and_slope_from_terms(muscle, last);
         (l - l0 - h * v, 1.0 - h * dv)
     };

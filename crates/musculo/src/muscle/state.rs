@@ -120,6 +120,20 @@ pub(crate) fn fibre_length_terms(
     fibre_length: f64,
     mtu_length: f64,
 ) -> FibreLengthTerms {
+    let mut terms = FibreLengthTerms::default();
+    set_fibre_length_terms(muscle, activation, fibre_length, mtu_length, &mut terms);
+    terms
+}
+
+/// [`fibre_length_terms`] written into `terms` (the fibre step's residual fills its last terms in
+/// place: returned by value they were built elsewhere and copied, a `memcpy` per residual).
+pub(crate) fn set_fibre_length_terms(
+    muscle: &ThelenMuscle,
+    activation: f64,
+    fibre_length: f64,
+    mtu_length: f64,
+    terms: &mut FibreLengthTerms,
+) {
     let p = &muscle.params;
     let d = &muscle.derived;
     let pen = &d.pennation;
@@ -136,7 +150,7 @@ pub(crate) fn fibre_length_terms(
     let (fse, dfse) = tendon_force_with_derivative(strain, &d.tendon);
     let a_fal_fv = fse * inv_cos_phi - fpe;
     let v_norm = fibre_velocity_norm(a, fal, a_fal_fv, &d.force_velocity);
-    FibreLengthTerms {
+    *terms = FibreLengthTerms {
         inputs: [activation, fibre_length, mtu_length],
         a,
         lce,
@@ -156,7 +170,7 @@ pub(crate) fn fibre_length_terms(
         a_fal_fv,
         v_norm,
         clamped: fibre_length <= pen.minimum_fiber_length && v_norm <= 0.0,
-    }
+    };
 }
 
 /// Evaluate the muscle at (`activation`, `fibre_length`) on a path of length `mtu_length` (m)
@@ -188,7 +202,7 @@ pub(crate) fn muscle_outputs_from_terms(
     let mut fv = t.a_fal_fv / a_fl;
     let mut v_norm = t.v_norm;
     let mut v = v_norm * d.max_fiber_velocity;
-    let mut dphi = pen.pennation_angular_velocity(sin_phi / cos_phi, lce, v);
+    let mut dphi = pen.pennation_angular_velocity(sin_phi * t.inv_cos_phi, lce, v);
     let mut v_along = pen.fiber_velocity_along_tendon(lce, v, sin_phi, cos_phi, dphi);
     let mut v_tendon = pen.tendon_velocity(cos_phi, sin_phi, dphi, lce, v, mtu_speed);
     if t.clamped {
@@ -206,8 +220,8 @@ pub(crate) fn muscle_outputs_from_terms(
     } else {
         let active = a * t.fal * fv * fiso;
         let total = (a * t.fal * fv + t.fpe) * fiso;
-        let k_fibre = (a * fv * t.dfal + t.dfpe) * fiso / p.optimal_fiber_length;
-        let k_tendon = t.dfse * fiso / p.tendon_slack_length;
+        let k_fibre = (a * fv * t.dfal + t.dfpe) * fiso * d.inverse_optimal_fiber_length;
+        let k_tendon = t.dfse * fiso * d.inverse_tendon_slack_length;
         (active, total, k_fibre, k_tendon)
     };
 
