@@ -193,6 +193,19 @@ pub(crate) fn muscle_outputs_from_terms(
     t: &FibreLengthTerms,
     mtu_speed: f64,
 ) -> MuscleOutputs {
+    let mut outputs = MuscleOutputs::default();
+    set_muscle_outputs_from_terms(muscle, t, mtu_speed, &mut outputs);
+    outputs
+}
+
+/// [`muscle_outputs_from_terms`] written into `outputs` (the state stage's slot for the muscle: no
+/// copy of the whole struct per muscle and piece).
+pub(crate) fn set_muscle_outputs_from_terms(
+    muscle: &ThelenMuscle,
+    t: &FibreLengthTerms,
+    mtu_speed: f64,
+    outputs: &mut MuscleOutputs,
+) {
     let p = &muscle.params;
     let d = &muscle.derived;
     let pen = &d.pennation;
@@ -225,7 +238,7 @@ pub(crate) fn muscle_outputs_from_terms(
         (active, total, k_fibre, k_tendon)
     };
 
-    MuscleOutputs {
+    *outputs = MuscleOutputs {
         activation: a,
         fibre_length: lce,
         fibre_length_norm: t.lce_norm,
@@ -253,7 +266,7 @@ pub(crate) fn muscle_outputs_from_terms(
         fibre_stiffness,
         tendon_stiffness,
         fibre_state_clamped: t.clamped,
-    }
+    };
 }
 
 /// Fibre velocity dlᴹ/dt (m/s) alone, with its derivative ∂(dlᴹ/dt)/∂lᴹ (1/s) at fixed

@@ -218,6 +218,8 @@ pub struct JointSpaceData {
     pub solution: Vec<f64>,
     /// Contact point Jacobian columns of one sphere (scratch).
     pub columns: Vec<Vector3<f64>>,
+    /// Those columns projected on the contact normal (scratch).
+    pub columns_along_normal: Vec<f64>,
     /// Scratch of the bias evaluation.
     pub scratch: DynamicsScratch,
 }
@@ -330,6 +332,7 @@ impl SimData {
                 system: vec![0.0; n_f * n_f],
                 solution: vec![0.0; n_f],
                 columns: vec![Vector3::zeros(); n_c],
+                columns_along_normal: vec![0.0; n_c],
                 scratch: plan.dynamics.new_scratch(&plan.kinematics),
             },
         };

@@ -47,21 +47,24 @@ pub(super) fn compute(plan: &SimPlan, data: &mut SimData) {
         let normal = Vector3::from(sphere.half_space.normal);
         let origin = data.kinematics.pose(sphere.body).translation;
         let jacobian = data.kinematics.jacobian(&plan.kinematics, sphere.body);
-        let columns = &mut js.columns[..jacobian.coordinates.len()];
-        for (i, column) in columns.iter_mut().enumerate() {
+        let count = jacobian.coordinates.len();
+        let columns = &mut js.columns[..count];
+        let along = &mut js.columns_along_normal[..count];
+        for (i, (column, along)) in columns.iter_mut().zip(along.iter_mut()).enumerate() {
             *column = jacobian.linear[i] + jacobian.angular[i].cross(&(point - origin));
+            *along = column.dot(&normal);
         }
         for (i, &ci) in jacobian.coordinates.iter().enumerate() {
             let Some(fi) = dynamics.free_index(ci) else {
                 continue;
             };
             js.force[fi] += columns[i].dot(force);
-            let along_i = columns[i].dot(&normal);
+            let along_i = along[i];
             for (j, &cj) in jacobian.coordinates.iter().enumerate() {
                 let Some(fj) = dynamics.free_index(cj) else {
                     continue;
                 };
-                let along_j = columns[j].dot(&normal);
+                let along_j = along[j];
                 js.damping[fi * n + fj] += d_tangent * columns[i].dot(&columns[j])
                     + (d_normal - d_tangent) * along_i * along_j;
                 js.stiffness[fi * n + fj] += k_normal * along_i * along_j;

@@ -8,7 +8,7 @@ use super::plan::SimPlan;
 use super::{InitialState, SimError, SimSnapshot};
 use crate::forces::actuator::actuator_activation_step;
 use crate::muscle::equilibrium::integrate_fibre_implicit_keeping_terms;
-use crate::muscle::state::{FibreLengthTerms, muscle_outputs_from_terms};
+use crate::muscle::state::{FibreLengthTerms, set_muscle_outputs_from_terms};
 use crate::muscle::{activation_step_implicit, initial_fibre_equilibrium, muscle_outputs};
 
 /// Advances muscle activation and fibre length by backward Euler, and actuator activation exactly
@@ -38,17 +38,22 @@ pub(super) fn advance_muscle_and_actuator_states(plan: &SimPlan, data: &mut SimD
         .unwrap_or(f64::NAN);
         data.fibre_lengths[m] = l_next;
         // (Bitwise input equality: the terms are exactly those `muscle_outputs` would compute.)
-        data.muscles[m] = if last.inputs == [a_next, l_next, geometry.length] {
-            muscle_outputs_from_terms(muscle, &last, geometry.lengthening_speed)
+        if last.inputs == [a_next, l_next, geometry.length] {
+            set_muscle_outputs_from_terms(
+                muscle,
+                &last,
+                geometry.lengthening_speed,
+                &mut data.muscles[m],
+            );
         } else {
-            muscle_outputs(
+            data.muscles[m] = muscle_outputs(
                 muscle,
                 a_next,
                 l_next,
                 geometry.length,
                 geometry.lengthening_speed,
-            )
-        };
+            );
+        }
     }
     for (a, actuator) in plan.model.actuators.iter().enumerate() {
         if let Some(activation) = &actuator.params.activation {
