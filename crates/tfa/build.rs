@@ -1,5 +1,6 @@
-//! Records the git commit the `tfa` binary is built from (`TFA_BUILD_COMMIT`), so that every run
-//! and evaluation folder can name the build that wrote it (`build.txt`, `crate::build`). Outside a
+//! Records the git commit the `tfa` binary (and, through `crates/tfa-py/Cargo.toml`'s `build`, the
+//! Python module) is built from (`TFA_BUILD_COMMIT`), so that every run and evaluation folder can
+//! name the build that wrote it (`build.txt`; `crate::build`, `tfa_py::train::Learner::save`). Outside a
 //! git checkout (a source archive) the commit is `unknown`; a checkout with uncommitted changes to
 //! tracked files gets `-modified`.
 

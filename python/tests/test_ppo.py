@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import pathlib
+import re
 import subprocess
 
 import numpy as np
@@ -48,6 +49,8 @@ def test_one_and_two_workers(spec: tfa.Spec, tmp_path: pathlib.Path) -> None:
     with open(tmp_path / "one" / "metrics.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert [int(r["iteration"]) for r in rows] == [1, 2]
+    build = (tmp_path / "one" / "build.txt").read_text()
+    assert re.fullmatch(r"trained by tfa\.Learner, 2 iterations: tfa \S+, commit \S+\n", build), build
     if TFA_BIN.is_file():
         reference = tmp_path / "train"
         flags = ["--workers", "3", "--steps", "16", "--minibatch", "16", "--hidden", "16", "--iterations", "2"]

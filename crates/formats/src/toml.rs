@@ -68,15 +68,16 @@ pub fn read<T: DeserializeOwned>(path: &Path) -> Result<T, TomlError> {
 /// Parses `text` (the contents of `file`, which names it in errors) into `T`, reading the files it
 /// `extends` (relative to `file`'s folder; module doc).
 pub fn parse<T: DeserializeOwned>(text: &str, file: &Path) -> Result<T, TomlError> {
-    if !text.contains(EXTENDS_KEY) {
-        // One file (no key can be `extends` without the word in the text): deserialise its text
-        // once, so every error keeps toml's own position.
+    // One file: deserialise its text directly, so every error keeps toml's own position. No key
+    // can be `extends` without the word in the text, which spares the table parse of most files.
+    let table = if text.contains(EXTENDS_KEY) {
+        Some(::toml::from_str::<::toml::Table>(text).map_err(|e| locate(file, text, &e))?)
+    } else {
+        None
+    };
+    let Some(table) = table.filter(|t| t.contains_key(EXTENDS_KEY)) else {
         return ::toml::from_str(text).map_err(|e| locate(file, text, &e));
-    }
-    let table: ::toml::Table = ::toml::from_str(text).map_err(|e| locate(file, text, &e))?;
-    if !table.contains_key(EXTENDS_KEY) {
-        return ::toml::from_str(text).map_err(|e| locate(file, text, &e));
-    }
+    };
     let layers = read_layers(file, text, table)?;
     let merged = layers
         .iter()

@@ -21,6 +21,8 @@ pub const METRICS_FILE: &str = "metrics.csv";
 pub const CURVE_FILE: &str = "learning_curve.png";
 /// Name of the resolved configuration (written by the caller).
 pub const CONFIG_FILE: &str = "config.toml";
+/// The build that wrote a run folder: a line per training invocation (`tfa train`, `tfa.Learner`).
+pub const BUILD_FILE: &str = "build.txt";
 
 /// Options of a run.
 #[derive(Clone, Debug)]

@@ -278,7 +278,8 @@ impl Learner {
         Ok(d)
     }
 
-    /// Writes the run folder `dir` as `tfa train` does: `config.toml` and `metrics.csv` always,
+    /// Writes the run folder `dir` as `tfa train` does: `config.toml`, `metrics.csv` and
+    /// `build.txt` (`trained by tfa.Learner, <N> iterations: tfa <version>, commit <hash>`) always,
     /// `checkpoint.bin` and `learning_curve.png` when `checkpoint` (every file atomically).
     fn save(&self, py: Python<'_>, dir: PathBuf, checkpoint: bool) -> PyResult<()> {
         py.detach(|| -> Result<(), String> {
@@ -286,6 +287,14 @@ impl Learner {
             atomic_io::write_atomic(&dir.join(ppo::run::CONFIG_FILE), &self.config_toml)
                 .map_err(|e| e.to_string())?;
             ppo::run::write_metrics(&dir.join(ppo::run::METRICS_FILE), &self.history)
+                .map_err(|e| e.to_string())?;
+            let build = format!(
+                "trained by tfa.Learner, {} iterations: tfa {}, commit {}\n",
+                self.history.len(),
+                env!("CARGO_PKG_VERSION"),
+                env!("TFA_BUILD_COMMIT")
+            );
+            atomic_io::write_atomic(&dir.join(ppo::run::BUILD_FILE), &build)
                 .map_err(|e| e.to_string())?;
             if checkpoint {
                 self.trainer

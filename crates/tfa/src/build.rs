@@ -5,8 +5,7 @@ use std::path::Path;
 
 use crate::io::write_atomic;
 
-/// The file name.
-pub const BUILD_FILE: &str = "build.txt";
+pub use ppo::run::BUILD_FILE;
 
 /// `tfa <version>, commit <hash>` (`unknown` outside a git checkout, `-modified` for a checkout
 /// with uncommitted changes; `build.rs`).
