@@ -141,6 +141,29 @@ pub struct DynamicsScratch {
     subtree_forces: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
+/// Some rows of the joint-space equations: the rows of `M` and the entries of the bias `c` at a set
+/// of free coordinates, with only the bodies and joints those rows depend on
+/// ([`JointSpaceDynamics::partial_rows`], [`JointSpaceDynamics::add_rows_of_mass_matrix_and_bias_forces`]).
+/// Row r of `M` needs the composite inertias of the subtree that r's joint moves, and `c_r` that
+/// subtree's Newton–Euler forces; the multirate step's prosthesis sub-pieces need only the
+/// prosthesis rows (two bodies of twelve).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartialRows {
+    /// Per free coordinate: whether its row is wanted.
+    is_row: Vec<bool>,
+    /// The wanted rows' free indices, ascending.
+    rows: Vec<usize>,
+    /// The bodies of the rows' subtrees.
+    subtree: Vec<BodyIndex>,
+    /// Indices into [`JointSpaceDynamics::bodies`] of the massive bodies among them, in that order.
+    massive: Vec<usize>,
+    /// The joints (parent, child) inside the subtrees, parents first.
+    joints: Vec<(BodyIndex, BodyIndex)>,
+    /// Per column j with an entry in a wanted row: (j, its partners i of the full algorithm whose
+    /// pair (i, j) touches a wanted row).
+    columns: Vec<(usize, Vec<usize>)>,
+}
+
 impl CompositeLayout {
     /// The layout, or `None` where a coordinate drives more than one joint or a free coordinate no
     /// joint (the body sum is used then).
@@ -317,6 +340,146 @@ impl JointSpaceDynamics {
         self.recursive_bias_forces(layout, kinematics, qdot, state, scratch, bias);
     }
 
+    /// The rows `rows` (free indices) of the joint-space equations, or `None` for a model whose
+    /// mass matrix is the body sum (a coordinate that drives several joints).
+    pub fn partial_rows(&self, kinematics: &Kinematics, rows: &[usize]) -> Option<PartialRows> {
+        let layout = self.composite.as_ref()?;
+        let n = self.free.len();
+        let mut is_row = vec![false; n];
+        for &r in rows {
+            is_row[r] = true;
+        }
+        let owners: Vec<BodyIndex> = (0..n)
+            .filter(|&r| is_row[r])
+            .map(|r| layout.owner_column[r].0)
+            .collect();
+        let in_subtree = |mut body: BodyIndex| loop {
+            if owners.contains(&body) {
+                return true;
+            }
+            match kinematics.parent(body) {
+                Some(p) => body = p,
+                None => return false,
+            }
+        };
+        let subtree: Vec<BodyIndex> = (0..kinematics.n_bodies())
+            .filter(|&b| in_subtree(b))
+            .collect();
+        let columns = (0..n)
+            .filter_map(|j| {
+                let partners: Vec<usize> = layout.partners[j]
+                    .iter()
+                    .copied()
+                    .filter(|&i| is_row[i] || is_row[j])
+                    .collect();
+                (!partners.is_empty()).then_some((j, partners))
+            })
+            .collect();
+        Some(PartialRows {
+            rows: (0..n).filter(|&r| is_row[r]).collect(),
+            is_row,
+            massive: (0..self.bodies.len())
+                .filter(|&k| subtree.contains(&self.bodies[k].body))
+                .collect(),
+            joints: layout
+                .joints
+                .iter()
+                .copied()
+                .filter(|(parent, child)| subtree.contains(parent) && subtree.contains(child))
+                .collect(),
+            subtree,
+            columns,
+        })
+    }
+
+    /// The rows `rows` of [`Self::add_mass_matrix_and_bias_forces`]: adds `M_rj` for every wanted row
+    /// r and every j to `mass` (`n_free × n_free`; the other rows are untouched) and sets `bias` at
+    /// the rows' coordinates (the others untouched), bit for bit as the whole evaluation gives them
+    /// (the same sums in the same order, over the rows' subtrees only).
+    ///
+    /// # Panics
+    /// If a slice has the wrong length or `rows` is of another model.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_rows_of_mass_matrix_and_bias_forces(
+        &self,
+        rows: &PartialRows,
+        kinematics: &Kinematics,
+        qdot: &[f64],
+        state: &KinematicsState,
+        scratch: &mut DynamicsScratch,
+        mass: &mut [f64],
+        bias: &mut [f64],
+    ) {
+        let n = self.free.len();
+        assert_eq!(mass.len(), n * n, "add_rows: wrong matrix size");
+        assert_eq!(
+            bias.len(),
+            self.n_coordinates,
+            "add_rows: wrong bias length"
+        );
+        assert_eq!(rows.is_row.len(), n, "add_rows: rows of another model");
+        let layout = self
+            .composite
+            .as_ref()
+            .expect("partial rows exist only with a composite layout");
+        let origin = state.pose(layout.root).translation;
+        for &k in &rows.massive {
+            scratch.body_spatial[k] = self.body_spatial_inertia(&self.bodies[k], state, &origin);
+        }
+        for &b in &rows.subtree {
+            scratch.composites[b] = CompositeInertia::ZERO;
+        }
+        for &k in &rows.massive {
+            let spatial = scratch.body_spatial[k];
+            scratch.composites[self.bodies[k].body].add(&spatial);
+        }
+        for (parent, child) in rows.joints.iter().rev() {
+            let child_inertia = scratch.composites[*child];
+            scratch.composites[*parent].add(&child_inertia);
+        }
+        self.joint_motions(layout, kinematics, state, &origin, &mut scratch.motions);
+        for (j, partners) in &rows.columns {
+            let (w, v) = scratch.motions[*j];
+            let (angular, linear) = scratch.composites[layout.owner_column[*j].0].momentum(&w, &v);
+            for &i in partners {
+                let (wi, vi) = &scratch.motions[i];
+                let m = wi.dot(&angular) + vi.dot(&linear);
+                if rows.is_row[i] {
+                    mass[i * n + j] += m;
+                }
+                if i != *j && rows.is_row[*j] {
+                    mass[*j * n + i] += m;
+                }
+            }
+        }
+        kinematics.velocity_product_motion(
+            qdot,
+            state,
+            &origin,
+            &mut scratch.spatial_velocities,
+            &mut scratch.spatial_accelerations,
+        );
+        for &b in &rows.subtree {
+            scratch.subtree_forces[b] = (Vector3::zeros(), Vector3::zeros());
+        }
+        for &k in &rows.massive {
+            let body = &self.bodies[k];
+            let (moment, force) = self.newton_euler_force(body, &scratch.body_spatial[k], scratch);
+            let total = &mut scratch.subtree_forces[body.body];
+            total.0 += moment;
+            total.1 += force;
+        }
+        for (parent, child) in rows.joints.iter().rev() {
+            let (moment, force) = scratch.subtree_forces[*child];
+            let total = &mut scratch.subtree_forces[*parent];
+            total.0 += moment;
+            total.1 += force;
+        }
+        for &r in &rows.rows {
+            bias[self.free[r]] = self.joint_force(layout, kinematics, state, &origin, r, scratch);
+        }
+    }
+
     /// Each massive body's spatial inertia about the root body's origin (ground axes) into
     /// `scratch.body_spatial`: mass, first moment m (c − O) and J = I_c + m (|r|² E − r rᵀ).
     fn body_spatial_inertias(
@@ -327,17 +490,84 @@ impl JointSpaceDynamics {
     ) {
         let origin = state.pose(layout.root).translation;
         for (spatial, body) in scratch.body_spatial.iter_mut().zip(&self.bodies) {
-            let pose = state.pose(body.body);
-            let r = pose.translation + pose.rotation * body.mass_center - origin;
-            let inertia = pose.rotation * body.inertia * pose.rotation.transpose();
-            let parallel_axis =
-                Matrix3::from_diagonal_element(r.norm_squared()) - r * r.transpose();
-            *spatial = CompositeInertia {
-                mass: body.mass,
-                first_moment: body.mass * r,
-                rotational: inertia + body.mass * parallel_axis,
-            };
+            *spatial = self.body_spatial_inertia(body, state, &origin);
         }
+    }
+
+    /// One body's spatial inertia about `origin` (see [`Self::body_spatial_inertias`]).
+    #[inline]
+    fn body_spatial_inertia(
+        &self,
+        body: &BodyInertia,
+        state: &KinematicsState,
+        origin: &Vector3<f64>,
+    ) -> CompositeInertia {
+        let pose = state.pose(body.body);
+        let r = pose.translation + pose.rotation * body.mass_center - origin;
+        let inertia = pose.rotation * body.inertia * pose.rotation.transpose();
+        let parallel_axis = Matrix3::from_diagonal_element(r.norm_squared()) - r * r.transpose();
+        CompositeInertia {
+            mass: body.mass,
+            first_moment: body.mass * r,
+            rotational: inertia + body.mass * parallel_axis,
+        }
+    }
+
+    /// Each free coordinate's rigid motion (ω, v_O) about `origin` into `motions`.
+    #[inline]
+    fn joint_motions(
+        &self,
+        layout: &CompositeLayout,
+        kinematics: &Kinematics,
+        state: &KinematicsState,
+        origin: &Vector3<f64>,
+        motions: &mut [(Vector3<f64>, Vector3<f64>)],
+    ) {
+        for (motion, &(body, column)) in motions.iter_mut().zip(&layout.owner_column) {
+            let jacobian = state.jacobian(kinematics, body);
+            let w = jacobian.angular[column];
+            let lever = state.pose(body).translation - origin;
+            *motion = (w, jacobian.linear[column] - w.cross(&lever));
+        }
+    }
+
+    /// A massive body's Newton–Euler wrench (moment about the reference point, force):
+    /// f = I A + V ×* (I V) − the gravity wrench (m g at the centre of mass), from the spatial
+    /// velocity and velocity-product acceleration in `scratch`.
+    #[inline]
+    fn newton_euler_force(
+        &self,
+        body: &BodyInertia,
+        spatial: &CompositeInertia,
+        scratch: &DynamicsScratch,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let v = &scratch.spatial_velocities[body.body];
+        let a = &scratch.spatial_accelerations[body.body];
+        let (l_a, p_a) = spatial.momentum(&a.angular, &a.linear);
+        let (l, p) = spatial.momentum(&v.angular, &v.linear);
+        let moment = l_a + v.angular.cross(&l) + v.linear.cross(&p)
+            - spatial.first_moment.cross(&self.gravity);
+        let force = p_a + v.angular.cross(&p) - body.mass * self.gravity;
+        (moment, force)
+    }
+
+    /// The generalized force of free coordinate `r` from its subtree's wrench in `scratch`.
+    #[inline]
+    fn joint_force(
+        &self,
+        layout: &CompositeLayout,
+        kinematics: &Kinematics,
+        state: &KinematicsState,
+        origin: &Vector3<f64>,
+        r: usize,
+        scratch: &DynamicsScratch,
+    ) -> f64 {
+        let (body, column) = layout.owner_column[r];
+        let jacobian = state.jacobian(kinematics, body);
+        let w = jacobian.angular[column];
+        let v = jacobian.linear[column] - w.cross(&(state.pose(body).translation - origin));
+        let (moment, force) = &scratch.subtree_forces[body];
+        w.dot(moment) + v.dot(force)
     }
 
     /// The bias `c(q, q̇)` (velocity-product and gravity forces; `inertial_forces` with `q̈ = 0`) into
@@ -401,15 +631,8 @@ impl JointSpaceDynamics {
         scratch
             .subtree_forces
             .fill((Vector3::zeros(), Vector3::zeros()));
-        for (body, spatial) in self.bodies.iter().zip(&scratch.body_spatial) {
-            let v = &scratch.spatial_velocities[body.body];
-            let a = &scratch.spatial_accelerations[body.body];
-            let (l_a, p_a) = spatial.momentum(&a.angular, &a.linear);
-            let (l, p) = spatial.momentum(&v.angular, &v.linear);
-            // f = I A + V ×* (I V) − gravity wrench (m g at the centre of mass).
-            let moment = l_a + v.angular.cross(&l) + v.linear.cross(&p)
-                - spatial.first_moment.cross(&self.gravity);
-            let force = p_a + v.angular.cross(&p) - body.mass * self.gravity;
+        for (k, body) in self.bodies.iter().enumerate() {
+            let (moment, force) = self.newton_euler_force(body, &scratch.body_spatial[k], scratch);
             let total = &mut scratch.subtree_forces[body.body];
             total.0 += moment;
             total.1 += force;
@@ -421,12 +644,8 @@ impl JointSpaceDynamics {
             total.1 += force;
         }
         out.fill(0.0);
-        for (&c, &(body, column)) in self.free.iter().zip(&layout.owner_column) {
-            let jacobian = state.jacobian(kinematics, body);
-            let w = jacobian.angular[column];
-            let v = jacobian.linear[column] - w.cross(&(state.pose(body).translation - origin));
-            let (moment, force) = &scratch.subtree_forces[body];
-            out[c] = w.dot(moment) + v.dot(force);
+        for (r, &c) in self.free.iter().enumerate() {
+            out[c] = self.joint_force(layout, kinematics, state, &origin, r, scratch);
         }
     }
 
@@ -450,12 +669,7 @@ impl JointSpaceDynamics {
             let child_inertia = scratch.composites[*child];
             scratch.composites[*parent].add(&child_inertia);
         }
-        for (motion, &(body, column)) in scratch.motions.iter_mut().zip(&layout.owner_column) {
-            let jacobian = state.jacobian(kinematics, body);
-            let w = jacobian.angular[column];
-            let lever = state.pose(body).translation - origin;
-            *motion = (w, jacobian.linear[column] - w.cross(&lever));
-        }
+        self.joint_motions(layout, kinematics, state, &origin, &mut scratch.motions);
         for (j, partners) in layout.partners.iter().enumerate() {
             let (w, v) = scratch.motions[j];
             let (angular, linear) = scratch.composites[layout.owner_column[j].0].momentum(&w, &v);
@@ -794,6 +1008,72 @@ mod tests {
         assert_eq!(bits(&mass), bits(&mass_both));
         assert_eq!(bits(&bias), bits(&bias_both));
         assert!(mass.iter().any(|&m| m != 0.0) && bias.iter().any(|&b| b != 0.0));
+    }
+
+    /// Every choice of rows tried (each single row, the prosthesis, a hip and its foot's rows, all
+    /// rows) gives exactly the whole evaluation's rows of M and entries of c, and leaves the rest.
+    #[test]
+    fn partial_rows_equal_the_whole_evaluation_bit_for_bit() {
+        let model = thesis_model();
+        let (q, qdot) = thesis_state(&model);
+        let kinematics = Kinematics::new(&model).expect("kinematics");
+        let dynamics = JointSpaceDynamics::new(&model, &kinematics);
+        let mut state = kinematics.new_state();
+        kinematics.update(&q, &mut state);
+        let mut velocities = vec![SpatialVelocity::default(); kinematics.n_bodies()];
+        kinematics.body_velocities(&state, &qdot, &mut velocities);
+        let mut scratch = dynamics.new_scratch(&kinematics);
+        let (n, nc) = (dynamics.n_free(), model.coordinates.len());
+        let (mut mass, mut bias) = (vec![0.0; n * n], vec![0.0; nc]);
+        dynamics.add_mass_matrix_and_bias_forces(
+            &kinematics,
+            &q,
+            &qdot,
+            &state,
+            &velocities,
+            &mut scratch,
+            &mut mass,
+            &mut bias,
+        );
+        let free_of = |name: &str| {
+            let c = model.coordinates.iter().position(|c| c.name == name);
+            dynamics.free_index(c.expect(name)).expect(name)
+        };
+        let mut choices: Vec<Vec<usize>> = (0..n).map(|r| vec![r]).collect();
+        choices.push(vec![free_of("knee_angle_l"), free_of("ankle_angle_l")]);
+        choices.push(vec![free_of("hip_flexion_r"), free_of("ankle_angle_r")]);
+        choices.push((0..n).collect());
+        let bits = |x: f64| x.to_bits();
+        for rows in choices {
+            let partial = dynamics.partial_rows(&kinematics, &rows).expect("layout");
+            let (mut mass_rows, mut bias_rows) = (vec![7.0; n * n], vec![7.0; nc]);
+            for &r in &rows {
+                mass_rows[r * n..(r + 1) * n].fill(0.0);
+            }
+            dynamics.add_rows_of_mass_matrix_and_bias_forces(
+                &partial,
+                &kinematics,
+                &qdot,
+                &state,
+                &mut scratch,
+                &mut mass_rows,
+                &mut bias_rows,
+            );
+            for i in 0..n {
+                let wanted = rows.contains(&i);
+                for j in 0..n {
+                    let expected = if wanted { mass[i * n + j] } else { 7.0 };
+                    assert_eq!(
+                        bits(mass_rows[i * n + j]),
+                        bits(expected),
+                        "rows {rows:?}: M[{i}][{j}]"
+                    );
+                }
+                let c = dynamics.free_coordinates()[i];
+                let expected = if wanted { bias[c] } else { 7.0 };
+                assert_eq!(bits(bias_rows[c]), bits(expected), "rows {rows:?}: c[{c}]");
+            }
+        }
     }
 
     #[test]

@@ -467,7 +467,7 @@ fn fast_piece(
     }
     force_stage::compute_fast(plan, data);
     contact_stage::compute(plan, data);
-    dynamics_stage::compute(plan, data);
+    dynamics_stage::compute_fast(plan, data);
     let n = plan.dynamics.n_free();
     let m = mr.fast_free.len();
     let free = plan.dynamics.free_coordinates();

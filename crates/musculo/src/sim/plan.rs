@@ -7,7 +7,7 @@ use std::sync::Arc;
 use nalgebra::Vector3;
 
 use super::{DynamicsBackend, SimConfig, SimError};
-use crate::dynamics::JointSpaceDynamics;
+use crate::dynamics::{JointSpaceDynamics, PartialRows};
 use crate::forces::CoordinateLimitParams;
 use crate::forces::contact::{HalfSpace, HuntCrossleyContact};
 use crate::geometry::PathGeometry;
@@ -202,6 +202,9 @@ pub struct MultiratePlan {
     pub fast_actuators: Vec<usize>,
     /// Indices into [`SimPlan::limits`] of the limit forces on fast coordinates.
     pub fast_limits: Vec<usize>,
+    /// The fast coordinates' rows of the joint-space equations (`None` without fast coordinates or
+    /// without a composite layout): what a prosthesis sub-piece evaluates.
+    pub fast_rows: Option<PartialRows>,
 }
 
 impl MultiratePlan {
@@ -247,8 +250,12 @@ impl MultiratePlan {
             .map(|(&c, _)| c)
             .collect();
         let is_fast_coordinate = |c: CoordinateIndex| fast_coordinates.contains(&c);
+        let fast_free: Vec<usize> = (0..free.len()).filter(|&i| is_fast[i]).collect();
         MultiratePlan {
-            fast_free: (0..free.len()).filter(|&i| is_fast[i]).collect(),
+            fast_rows: (!fast_free.is_empty())
+                .then(|| dynamics.partial_rows(kinematics, &fast_free))
+                .flatten(),
+            fast_free,
             body_coordinates: free
                 .iter()
                 .copied()
