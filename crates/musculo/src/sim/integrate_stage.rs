@@ -68,10 +68,12 @@
 //! piece only (one-way refinement, as in Savcenco et al.). No muscle, path or muscle state is
 //! evaluated in a sub-piece (none depends on f), and no new state is carried between pieces: the
 //! first sub-piece's depth follows from the body piece's prosthesis estimate, so snapshots are
-//! unchanged. A sub-piece costs ≈ 58 k instructions against ≈ 122 k for a full piece (measured,
-//! `examples/step_cost.rs` under callgrind). `docs/simulator_fidelity.md` ("Session 9") has the
-//! measurements: it meets the OpenSim family only with the body's tolerance tightened to 0.25 × the
-//! tolerance, and then it is not faster than the dyadic step under smooth controls.
+//! unchanged. A sub-piece assembles only the fast rows (`dynamics_stage::compute_fast`) and costs
+//! ≈ 35 k instructions against ≈ 105 k for a full piece (measured, `examples/step_cost.rs` under
+//! callgrind). `docs/simulator_fidelity.md` ("Session 9", "Session 20") has the measurements: it
+//! meets the OpenSim family only with the body's tolerance tightened to 0.25 × the tolerance; then
+//! it is ≈ 12 % cheaper than the dyadic step under i.i.d. or categorical controls and ≈ 8 % dearer
+//! under smooth ones.
 //!
 //! Every force is a function of the state, so the a' of one substep is the a of the next (one force
 //! and mass-matrix evaluation per substep); a control change only changes the activation rates.
