@@ -161,7 +161,16 @@ fn out_of_range_controls_are_reported_and_non_finite_ones_refused() {
         "--out",
         out.to_str().unwrap(),
     ];
-    let o = tfa(&args);
+    // Refused by default, naming the first value, its line, column and range.
+    let e = refused(
+        &args,
+        "line 2, column `abd_r` = 1.5, range [0.01, 1]: outside its actuator's range (3 of ",
+    );
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(!out.exists());
+    // Clamped with one warning under --clamp-controls.
+    let clamping: Vec<&str> = args.iter().copied().chain(["--clamp-controls"]).collect();
+    let o = tfa(&clamping);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
     let warnings: Vec<&str> = stderr.lines().filter(|l| l.contains("warning")).collect();

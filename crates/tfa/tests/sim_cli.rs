@@ -135,3 +135,74 @@ fn bad_inputs_give_one_line_errors() {
     }
     let _ = std::fs::remove_file(&bad_controls);
 }
+
+/// The controls file's structure is checked, each fault named by line and column in one line: no
+/// `time`, a column that is no control or appears twice, a short row, rows not one control step
+/// apart, a non-numeric time.
+#[test]
+fn malformed_controls_files_are_refused() {
+    let fixture = std::fs::read_to_string(repo().join("tests/fixtures/forward/controls.csv"))
+        .expect("controls fixture");
+    let lines: Vec<&str> = fixture.lines().collect();
+    let (header, first, second) = (lines[0], lines[1], lines[2]);
+    let with_cell = |line: &str, column: usize, value: &str| {
+        let mut cells: Vec<&str> = line.split(',').collect();
+        cells[column] = value;
+        cells.join(",")
+    };
+    let cases: Vec<(String, &str)> = vec![
+        (
+            format!(
+                "{}\n{}\n",
+                header.replacen("time,", "", 1),
+                first.split_once(',').unwrap().1
+            ),
+            "line 1: no `time` column (expected time + one column per actuator: abd_r, add_r,",
+        ),
+        (
+            format!("{header},foo\n{first},1\n"),
+            "line 1: column 19 `foo` is not a control of the model",
+        ),
+        (
+            format!("{header},abd_r\n{first},1\n"),
+            "line 1: column `abd_r` appears twice",
+        ),
+        (
+            format!("{header}\n{first}\n0.01,0.5,0.5\n"),
+            "line 3: 3 fields (expected 18, as the header)",
+        ),
+        (
+            format!("{header}\n{first}\n{}\n", with_cell(second, 0, "0.02")),
+            "line 3: time 0.02 after 0 (expected rows 0.01 s apart, one per control step)",
+        ),
+        (
+            format!("{header}\n{}\n", with_cell(first, 0, "abc")),
+            "line 2, column `time`: `abc` is not a finite number",
+        ),
+    ];
+    let dir = std::env::temp_dir().join(format!("tfa-sim-controls-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch");
+    let out = dir.join("out.csv");
+    for (k, (text, expected)) in cases.iter().enumerate() {
+        let controls = dir.join(format!("controls{k}.csv"));
+        std::fs::write(&controls, text).expect("write");
+        let output = tfa(&[
+            "sim",
+            "--init",
+            "data/175-FIX.csv:0",
+            "--controls",
+            controls.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "case {k} accepted: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "case {k}: {stderr}");
+        assert!(
+            stderr.contains(&format!("controls{k}.csv: {expected}")),
+            "case {k}: {stderr}"
+        );
+        assert!(!out.exists(), "case {k} wrote an output");
+    }
+    std::fs::remove_dir_all(&dir).expect("clean up");
+}

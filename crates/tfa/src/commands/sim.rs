@@ -26,9 +26,14 @@ pub struct SimArgs {
     #[arg(long, default_value_t = 0.0, value_parser = parse_raise, allow_negative_numbers = true)]
     pub raise: f64,
     /// Controls CSV: `time` + one column per actuator (OpenSim names: the muscles, then the coordinate
-    /// actuators); row k is applied during control step k.
+    /// actuators; any order), rows one control step apart; row k is applied during control step k.
+    /// A value outside its actuator's range is an error unless `--clamp-controls`.
     #[arg(long)]
     pub controls: PathBuf,
+    /// Clamp control values outside their actuator's range to it (osim-rl clips actions), with one
+    /// warning naming the first, instead of refusing the file.
+    #[arg(long)]
+    pub clamp_controls: bool,
     /// Output CSV (one row per step boundary t = 0, 0.01, …); the resolved inputs go to `<out>.config.toml`.
     #[arg(long)]
     pub out: PathBuf,
@@ -92,9 +97,10 @@ struct OutOfRange {
     first: Option<String>,
 }
 
-/// Counts the control values outside `ranges` (rows in `names` order; line k + 2 of `path`).
+/// Counts the control values outside `ranges` (rows in `names` order, at `lines` of `path`).
 fn out_of_range(
     rows: &[Vec<f64>],
+    lines: &[usize],
     names: &[String],
     ranges: &[(f64, f64)],
     path: &std::path::Path,
@@ -108,7 +114,7 @@ fn out_of_range(
                     format!(
                         "{}: line {}, column `{name}` = {u}, range [{lo}, {hi}]",
                         path.display(),
-                        k + 2
+                        lines[k]
                     )
                 });
             }
@@ -128,54 +134,102 @@ fn parse_init(init: &str) -> anyhow::Result<(PathBuf, usize)> {
     Ok((PathBuf::from(file), frame))
 }
 
-/// Reads the controls CSV into one row per step, in `names` order.
-fn read_controls(path: &std::path::Path, names: &[String]) -> anyhow::Result<Vec<Vec<f64>>> {
-    let mut reader =
-        csv::Reader::from_path(path).with_context(|| format!("opening {}", path.display()))?;
-    let header: Vec<String> = reader
-        .headers()
-        .with_context(|| format!("{}: reading the header", path.display()))?
+/// Reads the controls CSV into one row per step, in `names` order: a `time` column and exactly one
+/// column per control (no other, none twice), every row complete, finite, and `control_dt` after
+/// the one before; returns the rows and their file lines.
+fn read_controls(
+    path: &std::path::Path,
+    names: &[String],
+    control_dt: f64,
+) -> anyhow::Result<(Vec<Vec<f64>>, Vec<usize>)> {
+    let file = path.display();
+    let text = std::fs::read_to_string(path).with_context(|| format!("{file}: cannot read"))?;
+    let expected = || {
+        format!(
+            "expected time + one column per actuator: {}",
+            names.join(", ")
+        )
+    };
+    let table = formats::csv::parse(&text)
+        .map_err(|e| anyhow::anyhow!("{file}: {e}"))?
+        .with_context(|| format!("{file}: empty ({})", expected()))?;
+    let line = table.header_line;
+    for (k, label) in table.header.iter().enumerate() {
+        if table.header[..k].contains(label) {
+            bail!("{file}: line {line}: column `{label}` appears twice");
+        }
+        if label != "time" && !names.contains(label) {
+            bail!(
+                "{file}: line {line}: column {} `{label}` is not a control of the model ({})",
+                k + 1,
+                expected()
+            );
+        }
+    }
+    let time = table
+        .header
         .iter()
-        .map(str::to_string)
-        .collect();
+        .position(|h| h == "time")
+        .with_context(|| format!("{file}: line {line}: no `time` column ({})", expected()))?;
     let columns = names
         .iter()
         .map(|name| {
-            header.iter().position(|h| h == name).ok_or_else(|| {
-                anyhow::anyhow!(
-                    "{}: line 1: missing column `{name}` (expected time + one column per actuator)",
-                    path.display()
-                )
-            })
+            table
+                .header
+                .iter()
+                .position(|h| h == name)
+                .with_context(|| {
+                    format!(
+                        "{file}: line {line}: missing column `{name}` ({})",
+                        expected()
+                    )
+                })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let mut rows = Vec::new();
-    for (k, record) in reader.records().enumerate() {
-        let line = k + 2;
-        let record = record.with_context(|| format!("{}: line {line}", path.display()))?;
-        let row = columns
-            .iter()
-            .zip(names)
-            .map(|(&c, name)| {
-                let text = record.get(c).unwrap_or("");
-                match text.trim().parse::<f64>() {
-                    Ok(v) if v.is_finite() => Ok(v),
-                    _ => Err(anyhow::anyhow!(
-                        "{}: line {line}, column `{name}`: `{text}` is not a finite number",
-                        path.display()
-                    )),
-                }
-            })
-            .collect::<anyhow::Result<Vec<_>>>()?;
-        rows.push(row);
-    }
-    if rows.is_empty() {
-        bail!(
-            "{}: no control rows (expected one row per 10-ms step)",
-            path.display()
+    let number = |row: &formats::csv::Row, c: usize| -> anyhow::Result<f64> {
+        let text = &row.cells[c];
+        match text.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => bail!(
+                "{file}: line {}, column `{}`: `{text}` is not a finite number",
+                row.line,
+                table.header[c]
+            ),
+        }
+    };
+    let mut rows = Vec::with_capacity(table.rows.len());
+    let lines = table.rows.iter().map(|row| row.line).collect();
+    let mut previous_time: Option<f64> = None;
+    for row in &table.rows {
+        if row.cells.len() != table.header.len() {
+            bail!(
+                "{file}: line {}: {} fields (expected {}, as the header)",
+                row.line,
+                row.cells.len(),
+                table.header.len()
+            );
+        }
+        let t = number(row, time)?;
+        if let Some(before) = previous_time
+            && ((t - before) - control_dt).abs() > 1e-6 * control_dt.max(1.0)
+        {
+            bail!(
+                "{file}: line {}: time {t} after {before} (expected rows {control_dt} s apart, one per control step)",
+                row.line
+            );
+        }
+        previous_time = Some(t);
+        rows.push(
+            columns
+                .iter()
+                .map(|&c| number(row, c))
+                .collect::<anyhow::Result<Vec<_>>>()?,
         );
     }
-    Ok(rows)
+    if rows.is_empty() {
+        bail!("{file}: no control rows (expected one row per {control_dt}-s step)");
+    }
+    Ok((rows, lines))
 }
 
 /// Foot label for the GRF columns: `foot_r` → `r`, `foot_l` → `l`, anything else as named.
@@ -276,14 +330,28 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.model.display()))?;
     sim.reset(&init)
         .map_err(|e| anyhow::anyhow!("--init {}: {e}", args.init))?;
-    let controls = read_controls(&args.controls, sim.plan().control_names())?;
+    let (controls, lines) = read_controls(
+        &args.controls,
+        sim.plan().control_names(),
+        config.control_dt,
+    )?;
     let ranges: Vec<(f64, f64)> = model.control_ranges();
     let clamped = out_of_range(
         &controls,
+        &lines,
         sim.plan().control_names(),
         &ranges,
         &args.controls,
     );
+    if let Some(first) = &clamped.first
+        && !args.clamp_controls
+    {
+        bail!(
+            "{first}: outside its actuator's range ({} of {} values are; --clamp-controls clamps them as osim-rl does)",
+            clamped.count,
+            controls.len() * ranges.len()
+        );
+    }
     if let Some(first) = &clamped.first {
         eprintln!(
             "tfa sim: warning: {} of {} control values are outside their actuator's range and are clamped to it (first: {first})",
@@ -297,7 +365,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     for (k, u) in controls.iter().enumerate() {
         let status = sim
             .step(u)
-            .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", args.controls.display(), k + 2))?;
+            .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", args.controls.display(), lines[k]))?;
         if status == StepStatus::NonFinite {
             bail!(
                 "the state diverged during step {k} (t = {:.2} s)",
