@@ -27,22 +27,37 @@ fn config_toml(config: &PpoConfig) -> String {
     toml::to_string(config).expect("PpoConfig serialises to TOML")
 }
 
-/// The first top-level field whose value differs between two configs, ignoring `iterations`.
-fn differing_field(a: &PpoConfig, b: &PpoConfig) -> Option<String> {
-    let ta = toml::Value::try_from(PpoConfig {
-        iterations: 0,
-        ..a.clone()
-    })
-    .ok()?;
-    let tb = toml::Value::try_from(PpoConfig {
-        iterations: 0,
-        ..b.clone()
-    })
-    .ok()?;
-    let (ta, tb) = (ta.as_table()?, tb.as_table()?);
+/// The first setting in which two PPO configurations differ (`iterations` aside: a run can be
+/// extended), with its value in each.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ConfigDifference {
+    /// The top-level field of [`PpoConfig`].
+    pub field: String,
+    /// Its value in the first configuration (TOML).
+    pub first: String,
+    /// Its value in the second.
+    pub second: String,
+}
+
+/// The first top-level field whose value differs between `a` and `b`, ignoring `iterations`.
+pub fn config_difference(a: &PpoConfig, b: &PpoConfig) -> Option<ConfigDifference> {
+    let table = |c: &PpoConfig| {
+        toml::Value::try_from(PpoConfig {
+            iterations: 0,
+            ..c.clone()
+        })
+        .ok()
+        .and_then(|v| v.as_table().cloned())
+    };
+    let (ta, tb) = (table(a)?, table(b)?);
+    let shown = |v: Option<&toml::Value>| v.map_or_else(|| "absent".to_string(), |v| v.to_string());
     ta.iter()
         .find(|(k, v)| tb.get(*k) != Some(v))
-        .map(|(k, _)| k.clone())
+        .map(|(k, v)| ConfigDifference {
+            field: k.clone(),
+            first: shown(Some(v)),
+            second: shown(tb.get(k)),
+        })
 }
 
 fn same_shapes(a: &Mlp, b: &Mlp) -> bool {
@@ -121,10 +136,11 @@ impl Trainer {
         path: &Path,
     ) -> Result<Self, PpoError> {
         let (a, stored) = open_checkpoint(path)?;
-        if let Some(field) = differing_field(&stored, &config) {
+        if let Some(d) = config_difference(&stored, &config) {
             return Err(a
                 .error(format!(
-                    "written with a different configuration (field '{field}' differs)"
+                    "written with a different configuration (field '{}' differs: {} in the checkpoint, {} in the configuration)",
+                    d.field, d.first, d.second
                 ))
                 .into());
         }

@@ -28,6 +28,22 @@ pub struct TrainedRun {
 }
 
 impl TrainedRun {
+    /// Refuses a checkpoint written with other PPO settings than the run's `config.toml` (a
+    /// checkpoint copied from another run): the outputs would describe one network and hold another.
+    pub fn check_checkpoint_config(&self, stored: &ppo::PpoConfig) -> anyhow::Result<()> {
+        match ppo::checkpoint::config_difference(stored, &self.config.ppo) {
+            None => Ok(()),
+            Some(d) => bail!(
+                "{}: written with other settings than {} (ppo.{}: {} in the checkpoint, {} in config.toml)",
+                self.checkpoint.display(),
+                self.dir.join(ppo::run::CONFIG_FILE).display(),
+                d.field,
+                d.first,
+                d.second
+            ),
+        }
+    }
+
     /// `path` is a run folder (holding `checkpoint.bin` and `config.toml`) or a checkpoint file
     /// (with `config.toml` in the same folder). Only gait runs can be evaluated or recorded.
     pub fn locate(path: &Path) -> anyhow::Result<TrainedRun> {
@@ -166,16 +182,19 @@ pub struct CheckpointPolicy {
 }
 
 impl CheckpointPolicy {
-    /// Loads `checkpoint` for `spec` (its observation length and control ranges must match the
-    /// network). `deterministic`: argmax (mean); otherwise samples with an RNG seeded by `seed`.
+    /// Loads the checkpoint of `run` for `spec` (its PPO settings must be the run's, its
+    /// observation length and control ranges must match the network). `deterministic`: argmax
+    /// (mean); otherwise samples with an RNG seeded by `seed`.
     pub fn load(
-        checkpoint: &Path,
+        run: &TrainedRun,
         spec: &EnvSpec,
         deterministic: bool,
         seed: u64,
     ) -> anyhow::Result<CheckpointPolicy> {
+        let checkpoint = &run.checkpoint;
         let space = ppo::ActionSpace::new(spec.control_ranges()).context("gait control ranges")?;
         let inner = InferencePolicy::load(checkpoint, space)?;
+        run.check_checkpoint_config(inner.config())?;
         if inner.obs_dim() != spec.obs_len() {
             bail!("{}", obs_mismatch(checkpoint, inner.obs_dim(), spec));
         }

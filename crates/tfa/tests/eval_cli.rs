@@ -423,3 +423,44 @@ fn evaluation_replaces_its_folder_and_refuses_a_foreign_one() {
     assert!(err.contains("holds files but no evaluation"), "{err}");
     assert_eq!(read(&foreign.join("notes.txt")), "mine");
 }
+
+/// A checkpoint written with other PPO settings than its folder's config.toml (copied from another
+/// run) is refused by every command that acts with it, naming the setting and both values.
+#[test]
+fn a_checkpoint_of_other_settings_is_refused() {
+    let copy = scratch().join("foreign-checkpoint");
+    std::fs::create_dir_all(&copy).unwrap();
+    for file in ["checkpoint.bin", "config.toml"] {
+        std::fs::copy(trained_run().join(file), copy.join(file)).unwrap();
+    }
+    let config = read(&copy.join("config.toml"));
+    assert!(config.contains("\ncategories = 5\n"), "{config}");
+    std::fs::write(
+        copy.join("config.toml"),
+        config.replace("\ncategories = 5\n", "\ncategories = 7\n"),
+    )
+    .unwrap();
+    let expected = "written with other settings than";
+    let values = "(ppo.categories: 5 in the checkpoint, 7 in config.toml)";
+    let run = copy.to_str().unwrap();
+    let mcap = scratch().join("foreign.mcap");
+    let json = scratch().join("foreign.json");
+    for args in [
+        vec!["eval", "--run", run, "--episodes", "1"],
+        vec!["record", "--policy", run, "--out", mcap.to_str().unwrap()],
+        vec![
+            "export-policy",
+            "--run",
+            run,
+            "--out",
+            json.to_str().unwrap(),
+        ],
+    ] {
+        let err = one_line_error(&args);
+        assert!(
+            err.contains("checkpoint.bin") && err.contains(expected) && err.contains(values),
+            "{args:?}: {err}"
+        );
+    }
+    assert!(!copy.join("eval").exists() && !mcap.exists() && !json.exists());
+}

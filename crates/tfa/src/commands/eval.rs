@@ -373,7 +373,7 @@ pub fn evaluate(args: &EvalArgs) -> anyhow::Result<EvalOutcome> {
         args.allow_changed_inputs,
         args.as_trained,
     )?;
-    let template = CheckpointPolicy::load(&run.checkpoint, &spec, args.deterministic, args.seed)?;
+    let template = CheckpointPolicy::load(&run, &spec, args.deterministic, args.seed)?;
     let final_dir = args.out.clone().unwrap_or_else(|| run.dir.join("eval"));
     crate::io::refuse_run_folder(&final_dir, "--out")?;
     refuse_foreign_folder(&final_dir)?;

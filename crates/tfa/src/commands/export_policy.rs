@@ -230,7 +230,8 @@ pub fn run(args: ExportPolicyArgs) -> anyhow::Result<()> {
     let spec = crate::io::env_spec(env_config, run.config.predictor.as_deref())
         .context("export-policy")?;
     let space = ppo::ActionSpace::new(spec.control_ranges()).context("gait control ranges")?;
-    let (agent, _) = ExportedAgent::from_checkpoint(&run.checkpoint, &space)?;
+    let (agent, stored) = ExportedAgent::from_checkpoint(&run.checkpoint, &space)?;
+    run.check_checkpoint_config(&stored)?;
     anyhow::ensure!(
         agent.policy.inputs == spec.obs_len(),
         "{}: the policy takes {} observation values, the environment ({} observation) gives {}",

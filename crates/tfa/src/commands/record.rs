@@ -131,7 +131,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     let mut policy: Box<dyn gait_env::Policy> = match &run {
         None => baseline_policy(&args.policy, &spec, args.seed)?,
         Some(run) => Box::new(CheckpointPolicy::load(
-            &run.checkpoint,
+            run,
             &spec,
             args.deterministic,
             args.seed,
