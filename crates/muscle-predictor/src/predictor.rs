@@ -176,6 +176,16 @@ impl Predictor {
     pub fn load(path: &Path) -> Result<Predictor, PredictorError> {
         let a = Archive::load(path)?;
         let fail = |p: String| PredictorError::file(path, p);
+        if !a.contains("predictor.version") {
+            let kind = if a.contains("ppo.config") {
+                " (a PPO checkpoint?)"
+            } else {
+                ""
+            };
+            return Err(fail(format!(
+                "not a muscle predictor{kind}: expected a file written by `tfa predict-muscles train` (record 'predictor.version')"
+            )));
+        }
         let version = a.u64("predictor.version")?;
         if version != PREDICTOR_VERSION {
             return Err(fail(format!(
@@ -246,5 +256,28 @@ impl MusclePredictor for Predictor {
 
     fn predict(&self, reduced: &[f32], out: &mut [f32]) {
         self.predict_one(reduced, out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Predictor;
+
+    /// A policy checkpoint given as the predictor is named for what it is, in one line.
+    #[test]
+    fn a_policy_checkpoint_is_not_a_predictor() {
+        let path =
+            std::env::temp_dir().join(format!("tfa-not-a-predictor-{}.bin", std::process::id()));
+        let mut w = nn::ArchiveWriter::new();
+        w.put_bytes("ppo.config", b"categories = 5");
+        w.save(&path).expect("write");
+        let error = Predictor::load(&path).expect_err("refused").to_string();
+        std::fs::remove_file(&path).expect("clean up");
+        assert!(
+            error.contains("not-a-predictor")
+                && error.contains("not a muscle predictor (a PPO checkpoint?): expected a file written by `tfa predict-muscles train`")
+                && !error.contains('\n'),
+            "{error}"
+        );
     }
 }

@@ -60,6 +60,17 @@ pub fn config_difference(a: &PpoConfig, b: &PpoConfig) -> Option<ConfigDifferenc
         })
 }
 
+/// The widths of a network's linear layers, input first: `91→228→228→85`.
+fn widths(m: &Mlp) -> String {
+    let mut out = m.inputs().to_string();
+    for layer in m.layers() {
+        if let nn::Layer::Linear(l) = layer {
+            out.push_str(&format!("→{}", l.weight.rows()));
+        }
+    }
+    out
+}
+
 fn same_shapes(a: &Mlp, b: &Mlp) -> bool {
     let shapes = |m: &Mlp| {
         m.params()
@@ -180,7 +191,15 @@ impl Trainer {
         let policy = Mlp::load_from(a, "policy")?;
         let value = Mlp::load_from(a, "value")?;
         if !same_shapes(&policy, &self.policy.policy.net) || !same_shapes(&value, &self.value.net) {
-            return Err(a.error(shapes).into());
+            return Err(a
+                .error(format!(
+                    "{shapes} (policy {} and value {} in the checkpoint, {} and {} expected)",
+                    widths(&policy),
+                    widths(&value),
+                    widths(&self.policy.policy.net),
+                    widths(&self.value.net)
+                ))
+                .into());
         }
         self.policy.policy.net = policy;
         self.value.net = value;

@@ -266,8 +266,8 @@ impl PpoConfig {
             ("policy_optimizer", &self.policy_optimizer),
             ("value_optimizer", &self.value_optimizer),
         ] {
-            if o.lr().is_nan() || o.lr() <= 0.0 {
-                return err(field, format!("lr {} must be > 0", o.lr()));
+            if !(o.lr().is_finite() && o.lr() > 0.0) {
+                return err(field, format!("lr {} must be finite and > 0", o.lr()));
             }
             if let Some(message) = o.problem() {
                 return err(field, message);
@@ -349,6 +349,14 @@ mod tests {
                 "max_grad_norm -0.5 must be > 0",
             ),
             (adam(0.9, 1e-5, Some(0.0)), "max_grad_norm 0 must be > 0"),
+            (
+                adam(0.9, 1e-5, None).with_lr(f64::INFINITY),
+                "lr inf must be finite and > 0",
+            ),
+            (
+                adam(0.9, 1e-5, None).with_lr(f64::NAN),
+                "lr NaN must be finite and > 0",
+            ),
             (
                 OptimizerConfig::Sgd {
                     lr: 0.1,

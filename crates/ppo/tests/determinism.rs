@@ -244,4 +244,9 @@ fn fine_tuning_continues_the_learner_in_a_new_run() {
         e.contains("checkpoint.bin") && e.contains("network shapes differ"),
         "{e}"
     );
+    // Both networks' widths, as found and as expected.
+    assert!(
+        e.contains("in the checkpoint,") && e.contains("→16→16→") && e.contains(" expected)"),
+        "{e}"
+    );
 }

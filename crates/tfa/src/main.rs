@@ -82,8 +82,57 @@ fn main() {
         Command::Soak(args) => commands::soak::run(args),
     };
     if let Err(error) = result {
-        // One line, the whole cause chain: "tfa: <what failed>: <why>".
-        eprintln!("tfa: {error:#}");
+        eprintln!("tfa: {}", one_line(&error));
         std::process::exit(1);
+    }
+}
+
+/// One line, the whole cause chain: "<what failed>: <why>: …". A cause whose text its parent's
+/// message already ends with (an error that prints its source in its own message) is said once.
+fn one_line(error: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in error.chain() {
+        let text = cause.to_string();
+        if line.ends_with(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line
+}
+
+#[cfg(test)]
+mod tests {
+    use super::one_line;
+
+    /// An error that prints its source in its own message (and also returns it as its source).
+    #[derive(Debug)]
+    struct Wrapping(std::io::Error);
+
+    impl std::fmt::Display for Wrapping {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "nope.bin: {}", self.0)
+        }
+    }
+
+    impl std::error::Error for Wrapping {
+        fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+            Some(&self.0)
+        }
+    }
+
+    #[test]
+    fn a_cause_its_parent_already_printed_is_said_once() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let error = anyhow::Error::new(Wrapping(io)).context("loading the muscle predictor");
+        assert_eq!(
+            one_line(&error),
+            "loading the muscle predictor: nope.bin: no such file"
+        );
+        let plain = anyhow::anyhow!("line 3: bad cell").context("reading data.csv");
+        assert_eq!(one_line(&plain), "reading data.csv: line 3: bad cell");
     }
 }
