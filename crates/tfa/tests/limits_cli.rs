@@ -193,3 +193,50 @@ fn out_of_range_controls_are_reported_and_non_finite_ones_refused() {
     assert_eq!(e.lines().count(), 1, "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A training setting out of range that a flag gave is named by the flag, not by the file the flag
+/// overrides; one that the file gave is named by the file.
+#[test]
+fn out_of_range_training_flags_are_named_as_flags() {
+    let dir = scratch("flags");
+    let out = dir.join("run");
+    let out = out.to_str().unwrap();
+    for (flag, value, expected) in [
+        (
+            "--categories",
+            "1",
+            "--categories: 1 not in 2..=21 (config field 'categories')",
+        ),
+        (
+            "--lr",
+            "inf",
+            "--lr: lr inf must be finite and > 0 (config field 'policy_optimizer')",
+        ),
+    ] {
+        let e = refused(
+            &[
+                "train",
+                "--config",
+                "configs/thesis.toml",
+                flag,
+                value,
+                "--out",
+                out,
+            ],
+            expected,
+        );
+        assert_eq!(e.trim().lines().count(), 1, "{e}");
+        assert!(!e.contains("configs/thesis.toml"), "{e}");
+    }
+    let config = dir.join("bad.toml");
+    let thesis = std::fs::read_to_string(repo().join("configs/thesis.toml")).unwrap();
+    assert!(thesis.contains("categories = 5"), "{thesis}");
+    std::fs::write(&config, thesis.replace("categories = 5", "categories = 40")).unwrap();
+    let e = refused(
+        &["train", "--config", config.to_str().unwrap(), "--out", out],
+        "bad.toml: invalid training configuration: config field 'categories': 40 not in 2..=21",
+    );
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    assert!(!std::path::Path::new(out).exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -458,10 +458,27 @@ fn resolve(args: &TrainArgs) -> anyhow::Result<(TrainConfig, PathBuf, bool)> {
         (Some(path), false) => path.display().to_string(),
         (None, false) => "the training flags".to_string(),
     };
-    config
-        .ppo
-        .validate()
-        .with_context(|| format!("{source}: invalid training configuration"))?;
+    if let Err(e) = config.ppo.validate() {
+        // A value given by a flag is named by that flag, not by the file it overrides.
+        let flag = match e.field {
+            "categories" => args.categories.map(|_| "--categories"),
+            "hidden_width" => args.hidden.map(|_| "--hidden"),
+            "hidden_layers" => args.layers.map(|_| "--layers"),
+            "num_envs" => args.workers.map(|_| "--workers"),
+            "num_steps" => args.steps.map(|_| "--steps"),
+            "minibatch_size" => args.minibatch.map(|_| "--minibatch"),
+            "policy_optimizer" => args.lr.map(|_| "--lr"),
+            "iterations" => args.iterations.map(|_| "--iterations"),
+            _ => None,
+        };
+        match flag {
+            Some(flag) => bail!("{flag}: {} (config field '{}')", e.message, e.field),
+            None => {
+                return Err(anyhow::Error::new(e)
+                    .context(format!("{source}: invalid training configuration")));
+            }
+        }
+    }
     if resume {
         // Checked before anything is written: a refused resume must leave the run as it was.
         let (s, c) = (&stored.ppo, &config.ppo);
