@@ -239,3 +239,34 @@ fn record_writes_opensim_external_loads() {
     );
     assert!(!s.0.join("twice.mcap").exists());
 }
+
+/// A motion no frame of which can be solved (here a hip angle of 1e300) is an error naming the
+/// file, and no table of NaN rows is written.
+#[test]
+fn static_opt_solving_no_frame_is_an_error_and_writes_nothing() {
+    let s = Scratch::new("so-none");
+    let text = std::fs::read_to_string(repo().join("data/175-FIX.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().take(6).collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let hip = header
+        .iter()
+        .position(|h| *h == "hip_flexion_r")
+        .expect("hip_flexion_r column");
+    let mut rows = vec![lines[0].to_string()];
+    for line in &lines[1..] {
+        let mut cells: Vec<&str> = line.split(',').collect();
+        cells[hip] = "1e300";
+        rows.push(cells.join(","));
+    }
+    let motion = s.path("huge.csv");
+    std::fs::write(&motion, rows.join("\n") + "\n").unwrap();
+    let out = s.path("so.csv");
+    let o = tfa(&["static-opt", "--motion", &motion, "--out", &out]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(
+        err.contains("huge.csv: no frame of 5 solved") && err.trim().lines().count() == 1,
+        "{err}"
+    );
+    assert_eq!(s.files(), vec!["huge.csv"]);
+}

@@ -368,8 +368,10 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", args.controls.display(), lines[k]))?;
         if status == StepStatus::NonFinite {
             bail!(
-                "the state diverged during step {k} (t = {:.2} s)",
-                k as f64 * config.control_dt
+                "the state diverged during step {k} (t = {:.2} s) from --init {} under {}",
+                k as f64 * config.control_dt,
+                args.init,
+                args.controls.display()
             );
         }
         row(&sim, &mut text);

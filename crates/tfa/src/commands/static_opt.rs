@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-use anyhow::Context as _;
+use anyhow::{Context as _, bail};
 use musculo::static_opt::{StaticOptConfig, static_optimization};
 use serde::Serialize;
 
@@ -91,6 +91,15 @@ pub fn run(args: StaticOptArgs) -> anyhow::Result<()> {
     let result = static_optimization(model.clone(), &motion, &config)
         .with_context(|| format!("static optimization of {}", args.motion.display()))?;
     let elapsed = start.elapsed().as_secs_f64();
+    if result.n_frames() > 0 && !result.status.iter().any(|s| s.is_solved()) {
+        // Nothing written: a table of NaN rows is no result.
+        bail!(
+            "{}: no frame of {} solved (frame 0: {}); are the coordinates in the model's units and ranges (radians or degrees as the file's header says, metres)?",
+            args.motion.display(),
+            result.n_frames(),
+            result.status[0].name()
+        );
+    }
     let resolved = ResolvedConfig {
         command: "static-opt",
         model: args.model.display().to_string(),
