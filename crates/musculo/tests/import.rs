@@ -285,6 +285,23 @@ fn malformed_osim_inputs_give_one_line_errors() {
         1,
     ));
     assert!(e.contains("body `pelvix` does not exist"), "{e}");
+    // A joint socket naming a frame the joint does not have: the socket's line is blamed.
+    let bad = good.replacen(
+        "<socket_parent_frame>pelvis_offset</socket_parent_frame>",
+        "<socket_parent_frame>nonexistent_offset</socket_parent_frame>",
+        1,
+    );
+    let line = bad
+        .lines()
+        .position(|l| l.contains("nonexistent_offset"))
+        .unwrap()
+        + 1;
+    let e = osim_error(&bad);
+    assert!(
+        e.starts_with(&format!("bad.osim:{line}: "))
+            && e.contains("socket_parent_frame `nonexistent_offset` is none of the joint's frames (pelvis_offset, femur_r_offset)"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -188,8 +188,21 @@ fn read_joint(cx: &Cx, j: &Element) -> Result<JointDraft, ModelError> {
                 },
             ));
         }
+        if !target.starts_with('/') {
+            let names: Vec<&str> = frames.iter().map(|f| f.name()).collect();
+            return Err(cx.err(
+                j.child(socket).unwrap_or(j),
+                &format!(
+                    "{socket} `{target}` is none of the joint's frames ({}) nor /ground or /bodyset/<body>",
+                    if names.is_empty() { "it has none".to_string() } else { names.join(", ") }
+                ),
+            ));
+        }
         Ok((frame_body(cx, j, target)?, OffsetFrame::default()))
     };
+    // The sockets first: a socket naming a missing frame is the fault, not the frame it left out.
+    let (parent, parent_frame) = frame("socket_parent_frame")?;
+    let (child, child_frame) = frame("socket_child_frame")?;
     for f in &frames {
         if !(j
             .child("socket_parent_frame")
@@ -203,8 +216,6 @@ fn read_joint(cx: &Cx, j: &Element) -> Result<JointDraft, ModelError> {
             ));
         }
     }
-    let (parent, parent_frame) = frame("socket_parent_frame")?;
-    let (child, child_frame) = frame("socket_child_frame")?;
     let axes = if kind == JointKind::Custom {
         let st = cx.req(j, "SpatialTransform")?;
         cx.check_children(st, &["TransformAxis"])?;
