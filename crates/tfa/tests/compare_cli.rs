@@ -67,14 +67,35 @@ fn known_differences_are_measured() {
 
     // Against itself: zero joint differences, every defined gait measure agrees.
     let same = dir.join("same");
-    let out = ok(&[
+    let run = succeeds(&[
         "compare-rollouts",
         a.to_str().unwrap(),
         a.to_str().unwrap(),
         "--out",
         same.to_str().unwrap(),
     ]);
+    let out = String::from_utf8_lossy(&run.stdout);
     assert!(out.contains("rotations RMS 0.00°"), "{out}");
+    assert!(
+        !String::from_utf8_lossy(&run.stderr).contains("warning"),
+        "a whole episode is not cut short"
+    );
+    // A copy cut after 8 rows: compared, with a warning that it stops before its episode ended.
+    let cut = copy_with(&a, "cut.csv", 8, |_, _| {});
+    let run = succeeds(&[
+        "compare-rollouts",
+        a.to_str().unwrap(),
+        cut.to_str().unwrap(),
+        "--out",
+        dir.join("cut").to_str().unwrap(),
+    ]);
+    let warning = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        warning.contains("warning: ")
+            && warning.contains("cut.csv: episode 0 ends on a `running` row at 0.07 s")
+            && warning.trim().lines().count() == 1,
+        "{warning}"
+    );
     for row in csv_rows(&same.join("joints.csv")) {
         assert_eq!(row[2].parse::<f64>().unwrap(), 0.0, "{row:?}");
     }

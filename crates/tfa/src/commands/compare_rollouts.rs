@@ -158,6 +158,22 @@ fn rollout<'e>(
         })
 }
 
+/// Why an episode's record stops before the episode ended, if it does: its last row is neither
+/// `truncated` nor `terminated:…` (stopped by `--steps`, or a file cut short).
+fn cut_short(e: &RecordedEpisode) -> Option<String> {
+    if e.unrecorded_end.is_some() {
+        return None;
+    }
+    let last = e.status.last()?;
+    (last != "truncated" && !last.starts_with("terminated")).then(|| {
+        format!(
+            "episode {} ends on a `{last}` row at {:.2} s, not on a truncated or terminated one (stopped early by --steps, or the file is cut short); its length is what was recorded",
+            e.episode,
+            e.time.last().copied().unwrap_or(0.0)
+        )
+    })
+}
+
 /// Reads both files, compares them and writes the outputs.
 pub fn compare(args: &CompareRolloutsArgs) -> anyhow::Result<Comparison> {
     if args.labels.len() != 2 || args.labels.iter().any(|l| l.is_empty()) {
@@ -200,6 +216,11 @@ pub fn compare(args: &CompareRolloutsArgs) -> anyhow::Result<Comparison> {
     let files_b = read_steps_csv(&args.b, model)?;
     let ea = rollout(&args.a, &files_a, args.episode)?;
     let eb = rollout(&args.b, &files_b, args.episode)?;
+    for (path, e) in [(&args.a, ea), (&args.b, eb)] {
+        if let Some(note) = cut_short(e) {
+            eprintln!("tfa compare-rollouts: warning: {}: {note}", path.display());
+        }
+    }
 
     let dt = spec.config().sim.control_dt;
     let in_window = (args.window / dt).round() as usize + 1;
