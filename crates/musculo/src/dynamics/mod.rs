@@ -429,14 +429,7 @@ impl JointSpaceDynamics {
         for &b in &rows.subtree {
             scratch.composites[b] = CompositeInertia::ZERO;
         }
-        for &k in &rows.massive {
-            let spatial = scratch.body_spatial[k];
-            scratch.composites[self.bodies[k].body].add(&spatial);
-        }
-        for (parent, child) in rows.joints.iter().rev() {
-            let child_inertia = scratch.composites[*child];
-            scratch.composites[*parent].add(&child_inertia);
-        }
+        self.accumulate_composites(rows.massive.iter().copied(), &rows.joints, scratch);
         self.joint_motions(layout, kinematics, state, &origin, &mut scratch.motions);
         for (j, partners) in &rows.columns {
             let (w, v) = scratch.motions[*j];
@@ -462,21 +455,51 @@ impl JointSpaceDynamics {
         for &b in &rows.subtree {
             scratch.subtree_forces[b] = (Vector3::zeros(), Vector3::zeros());
         }
-        for &k in &rows.massive {
+        self.accumulate_subtree_forces(rows.massive.iter().copied(), &rows.joints, scratch);
+        for &r in &rows.rows {
+            bias[self.free[r]] = self.joint_force(layout, kinematics, state, &origin, r, scratch);
+        }
+    }
+
+    /// Adds the spatial inertias of the massive bodies `massive` (indices into `self.bodies`) to
+    /// their slots of `scratch.composites`, then each joint's child slot to its parent's, last joint
+    /// first: the composite inertias of the subtrees `joints` span (the slots start zeroed).
+    fn accumulate_composites(
+        &self,
+        massive: impl Iterator<Item = usize>,
+        joints: &[(BodyIndex, BodyIndex)],
+        scratch: &mut DynamicsScratch,
+    ) {
+        for k in massive {
+            let spatial = scratch.body_spatial[k];
+            scratch.composites[self.bodies[k].body].add(&spatial);
+        }
+        for (parent, child) in joints.iter().rev() {
+            let child_inertia = scratch.composites[*child];
+            scratch.composites[*parent].add(&child_inertia);
+        }
+    }
+
+    /// [`Self::accumulate_composites`] for the Newton–Euler wrenches: each listed body's into
+    /// `scratch.subtree_forces`, then the subtrees' sums (the slots start zeroed).
+    fn accumulate_subtree_forces(
+        &self,
+        massive: impl Iterator<Item = usize>,
+        joints: &[(BodyIndex, BodyIndex)],
+        scratch: &mut DynamicsScratch,
+    ) {
+        for k in massive {
             let body = &self.bodies[k];
             let (moment, force) = self.newton_euler_force(body, &scratch.body_spatial[k], scratch);
             let total = &mut scratch.subtree_forces[body.body];
             total.0 += moment;
             total.1 += force;
         }
-        for (parent, child) in rows.joints.iter().rev() {
+        for (parent, child) in joints.iter().rev() {
             let (moment, force) = scratch.subtree_forces[*child];
             let total = &mut scratch.subtree_forces[*parent];
             total.0 += moment;
             total.1 += force;
-        }
-        for &r in &rows.rows {
-            bias[self.free[r]] = self.joint_force(layout, kinematics, state, &origin, r, scratch);
         }
     }
 
@@ -631,18 +654,7 @@ impl JointSpaceDynamics {
         scratch
             .subtree_forces
             .fill((Vector3::zeros(), Vector3::zeros()));
-        for (k, body) in self.bodies.iter().enumerate() {
-            let (moment, force) = self.newton_euler_force(body, &scratch.body_spatial[k], scratch);
-            let total = &mut scratch.subtree_forces[body.body];
-            total.0 += moment;
-            total.1 += force;
-        }
-        for (parent, child) in layout.joints.iter().rev() {
-            let (moment, force) = scratch.subtree_forces[*child];
-            let total = &mut scratch.subtree_forces[*parent];
-            total.0 += moment;
-            total.1 += force;
-        }
+        self.accumulate_subtree_forces(0..self.bodies.len(), &layout.joints, scratch);
         out.fill(0.0);
         for (r, &c) in self.free.iter().enumerate() {
             out[c] = self.joint_force(layout, kinematics, state, &origin, r, scratch);
@@ -662,13 +674,7 @@ impl JointSpaceDynamics {
         let n = self.free.len();
         let origin = state.pose(layout.root).translation;
         scratch.composites.fill(CompositeInertia::ZERO);
-        for (body, spatial) in self.bodies.iter().zip(&scratch.body_spatial) {
-            scratch.composites[body.body].add(spatial);
-        }
-        for (parent, child) in layout.joints.iter().rev() {
-            let child_inertia = scratch.composites[*child];
-            scratch.composites[*parent].add(&child_inertia);
-        }
+        self.accumulate_composites(0..self.bodies.len(), &layout.joints, scratch);
         self.joint_motions(layout, kinematics, state, &origin, &mut scratch.motions);
         for (j, partners) in layout.partners.iter().enumerate() {
             let (w, v) = scratch.motions[j];
@@ -970,40 +976,76 @@ mod tests {
         assert_composite_matches_body_sum(&model, &TEST_Q);
     }
 
+    /// The thesis model's dynamics at [`thesis_state`], kinematics and body velocities evaluated.
+    struct ThesisAtState {
+        model: Model,
+        q: Vec<f64>,
+        qdot: Vec<f64>,
+        kinematics: Kinematics,
+        dynamics: JointSpaceDynamics,
+        state: KinematicsState,
+        velocities: Vec<SpatialVelocity>,
+        scratch: DynamicsScratch,
+    }
+
+    impl ThesisAtState {
+        fn new() -> ThesisAtState {
+            let model = thesis_model();
+            let (q, qdot) = thesis_state(&model);
+            let kinematics = Kinematics::new(&model).expect("kinematics");
+            let dynamics = JointSpaceDynamics::new(&model, &kinematics);
+            let mut state = kinematics.new_state();
+            kinematics.update(&q, &mut state);
+            let mut velocities = vec![SpatialVelocity::default(); kinematics.n_bodies()];
+            kinematics.body_velocities(&state, &qdot, &mut velocities);
+            let scratch = dynamics.new_scratch(&kinematics);
+            ThesisAtState {
+                model,
+                q,
+                qdot,
+                kinematics,
+                dynamics,
+                state,
+                velocities,
+                scratch,
+            }
+        }
+
+        /// The whole evaluation: M (free × free) and c (model coordinates).
+        fn whole(&mut self) -> (Vec<f64>, Vec<f64>) {
+            let (n, nc) = (self.dynamics.n_free(), self.model.coordinates.len());
+            let (mut mass, mut bias) = (vec![0.0; n * n], vec![0.0; nc]);
+            self.dynamics.add_mass_matrix_and_bias_forces(
+                &self.kinematics,
+                &self.q,
+                &self.qdot,
+                &self.state,
+                &self.velocities,
+                &mut self.scratch,
+                &mut mass,
+                &mut bias,
+            );
+            (mass, bias)
+        }
+    }
+
     #[test]
     fn combined_mass_and_bias_equal_the_separate_evaluations_bit_for_bit() {
-        let model = thesis_model();
-        let (q, qdot) = thesis_state(&model);
-        let kinematics = Kinematics::new(&model).expect("kinematics");
-        let dynamics = JointSpaceDynamics::new(&model, &kinematics);
-        let mut state = kinematics.new_state();
-        kinematics.update(&q, &mut state);
-        let mut velocities = vec![SpatialVelocity::default(); kinematics.n_bodies()];
-        kinematics.body_velocities(&state, &qdot, &mut velocities);
-        let mut scratch = dynamics.new_scratch(&kinematics);
-        let (n, nc) = (dynamics.n_free(), model.coordinates.len());
+        let mut t = ThesisAtState::new();
+        let (n, nc) = (t.dynamics.n_free(), t.model.coordinates.len());
         let (mut mass, mut bias) = (vec![0.0; n * n], vec![0.0; nc]);
-        dynamics.add_mass_matrix(&kinematics, &state, &mut scratch, &mut mass);
-        dynamics.bias_forces(
-            &kinematics,
-            &q,
-            &qdot,
-            &state,
-            &velocities,
-            &mut scratch,
+        t.dynamics
+            .add_mass_matrix(&t.kinematics, &t.state, &mut t.scratch, &mut mass);
+        t.dynamics.bias_forces(
+            &t.kinematics,
+            &t.q,
+            &t.qdot,
+            &t.state,
+            &t.velocities,
+            &mut t.scratch,
             &mut bias,
         );
-        let (mut mass_both, mut bias_both) = (vec![0.0; n * n], vec![0.0; nc]);
-        dynamics.add_mass_matrix_and_bias_forces(
-            &kinematics,
-            &q,
-            &qdot,
-            &state,
-            &velocities,
-            &mut scratch,
-            &mut mass_both,
-            &mut bias_both,
-        );
+        let (mass_both, bias_both) = t.whole();
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&mass), bits(&mass_both));
         assert_eq!(bits(&bias), bits(&bias_both));
@@ -1014,27 +1056,18 @@ mod tests {
     /// rows) gives exactly the whole evaluation's rows of M and entries of c, and leaves the rest.
     #[test]
     fn partial_rows_equal_the_whole_evaluation_bit_for_bit() {
-        let model = thesis_model();
-        let (q, qdot) = thesis_state(&model);
-        let kinematics = Kinematics::new(&model).expect("kinematics");
-        let dynamics = JointSpaceDynamics::new(&model, &kinematics);
-        let mut state = kinematics.new_state();
-        kinematics.update(&q, &mut state);
-        let mut velocities = vec![SpatialVelocity::default(); kinematics.n_bodies()];
-        kinematics.body_velocities(&state, &qdot, &mut velocities);
-        let mut scratch = dynamics.new_scratch(&kinematics);
+        let mut t = ThesisAtState::new();
+        let (mass, bias) = t.whole();
+        let ThesisAtState {
+            model,
+            qdot,
+            kinematics,
+            dynamics,
+            state,
+            mut scratch,
+            ..
+        } = t;
         let (n, nc) = (dynamics.n_free(), model.coordinates.len());
-        let (mut mass, mut bias) = (vec![0.0; n * n], vec![0.0; nc]);
-        dynamics.add_mass_matrix_and_bias_forces(
-            &kinematics,
-            &q,
-            &qdot,
-            &state,
-            &velocities,
-            &mut scratch,
-            &mut mass,
-            &mut bias,
-        );
         let free_of = |name: &str| {
             let c = model.coordinates.iter().position(|c| c.name == name);
             dynamics.free_index(c.expect(name)).expect(name)
