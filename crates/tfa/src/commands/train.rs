@@ -1134,7 +1134,10 @@ mod tests {
             ..TrainArgs::default()
         };
         let err = format!("{:#}", resolve(&bad).unwrap_err());
-        assert!(err.contains("'categories': 30 not in 2..=21"), "{err}");
+        assert_eq!(
+            err,
+            "--categories: 30 not in 2..=21 (config field 'categories')"
+        );
     }
 
     #[test]
