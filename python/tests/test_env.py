@@ -156,8 +156,9 @@ def raises(match_text: str, **kwargs) -> str:
 
 def test_bad_arguments_raise_the_cli_messages(tmp_path: pathlib.Path) -> None:
     raises("observation layout `walking` (expected complete, reduced or augmented)", obs="walking", root=ROOT)
-    message = raises("invalid training configuration: config field 'categories': 30 not in 2..=21", categories=30, root=ROOT)
-    ends_like_cli(message, "train", "--categories", "30", "--out", str(tmp_path / "never"))
+    raises("invalid training configuration: config field 'categories': 30 not in 2..=21", categories=30, root=ROOT)
+    # The CLI names the flag that gave the value.
+    ends_like_cli("--categories: 30 not in 2..=21 (config field 'categories')", "train", "--categories", "30", "--out", str(tmp_path / "never"))
     missing = tmp_path / "missing.csv"
     message = raises(str(missing), imitation=missing, root=ROOT)
     bad_env = tmp_path / "env.toml"
